@@ -1,0 +1,53 @@
+"""Physical parameters of the spatial unicycle (paper Table 1), SI units."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from analytic.errors import InvalidInputError
+
+
+def require_positive_finite(name: str, value: float) -> float:
+    """Return ``value`` as float, or raise naming it when it is not a positive finite number."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} = {value!r} is not a number; expected a positive finite number") from None
+    if not math.isfinite(x) or x <= 0.0:
+        raise InvalidInputError(f"{name} = {value!r} is invalid; expected a positive finite number")
+    return x
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Table 1 of the paper.
+
+    Attributes:
+        disc_mass: m, mass of the thin disc [kg].
+        radius: R, radius of the disc [m].
+        point_mass: m0, the mass sliding along the axle [kg].
+        gravity: g, gravitational acceleration [m/s^2].
+    """
+
+    disc_mass: float = 10.0
+    radius: float = 0.3
+    point_mass: float = 5.0
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, require_positive_finite(f.name, getattr(self, f.name)))
+
+    @property
+    def critical_pitch_rate(self) -> float:
+        """phi_dot_crit = sqrt(g / (2 R)) [rad/s], eq. (18) (checked against eigenvalues)."""
+        return math.sqrt(self.gravity / (2.0 * self.radius))
+
+    @property
+    def critical_speed(self) -> float:
+        """v_crit = R phi_dot_crit [m/s], eq. (28): about 1.21 m/s for Table 1."""
+        return self.radius * self.critical_pitch_rate
+
+
+TABLE_1 = Parameters()
