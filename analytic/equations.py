@@ -42,7 +42,11 @@ def pseudo_accelerations(
     d23 = 3 * m * R**2 + 2 * m0 * R**2 + 12 * m0 * r**2
     dw2 = (
         2
-        * (-2 * w1 * w2 * m0 * R * r + w1 * w3 * (m0 * R**2 - m * R**2 - 4 * m0 * r**2) + 2 * w3 * sr * m0 * R)
+        * (
+            -2 * w1 * w2 * m0 * R * r
+            + w1 * w3 * (m0 * R**2 - m * R**2 - 4 * m0 * r**2)
+            + 2 * w3 * sr * m0 * R
+        )
         / d23
     )
     dw3 = (
@@ -129,7 +133,11 @@ def energy(x: State, p: Parameters, lib: ModuleType = np) -> Any:
     """
     m, R, m0, g = p.disc_mass, p.radius, p.point_mass, p.gravity
     w1, w2, w3, sr, r = x.w1, x.w2, x.w3, x.sigma_r, x.slider_pos
-    t_disc = 0.5 * m * R**2 * (w1**2 + w2**2) + 0.5 * m * R**2 * (w1**2 + w3**2) / 4 + 0.25 * m * R**2 * w2**2
+    t_disc = (
+        0.5 * m * R**2 * (w1**2 + w2**2)
+        + 0.5 * m * R**2 * (w1**2 + w3**2) / 4
+        + 0.25 * m * R**2 * w2**2
+    )
     t_mass = 0.5 * m0 * ((R * w2 - r * w3) ** 2 + sr**2 + (r * w1) ** 2)
     zg = R * lib.cos(x.tilt)
     v = m * g * zg + m0 * g * (zg + r * lib.sin(x.tilt))

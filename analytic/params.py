@@ -13,7 +13,9 @@ def require_positive_finite(name: str, value: float) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} = {value!r} is not a number; expected a positive finite number") from None
+        raise InvalidInputError(
+            f"{name} = {value!r} is not a number; expected a positive finite number"
+        ) from None
     if not math.isfinite(x) or x <= 0.0:
         raise InvalidInputError(f"{name} = {value!r} is invalid; expected a positive finite number")
     return x

@@ -1,0 +1,70 @@
+"""A scenario: what both simulators are asked to do (path, speed, poles, start, duration)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from analytic.errors import InvalidInputError
+from analytic.gains import PAPER_POLES, validate_poles
+from analytic.params import TABLE_1, Parameters, require_positive_finite
+from analytic.paths import Path
+from analytic.state import State
+
+SETTLE_TIME = 3.0  # [s] after the path's curved part is passed, for the errors to decay
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop case, SI units.
+
+    Attributes:
+        path: the planned path (its start is the origin, heading +x).
+        speed: v_P',* [m/s], the design and initial speed of the contact point (> 0).
+        poles: the six closed-loop poles [1/s] (Re < 0).
+        params: Table 1 parameters.
+        duration: simulated time [s]; default: time to pass the path's curved part + 3 s.
+        sample_dt: spacing of the output grid [s].
+        tilt_limit: |tilt| beyond this ends the run with status ``fell`` [rad].
+        initial: initial state; default: straight rolling at ``speed`` on the path start (the
+            paper's w2(0) = v / R, the rest zero).
+        name: a label.
+    """
+
+    path: Path
+    speed: float
+    poles: Sequence[complex] = PAPER_POLES
+    params: Parameters = TABLE_1
+    duration: float | None = None
+    sample_dt: float = 0.01
+    tilt_limit: float = 1.0
+    initial: State | None = None
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        v = self.speed
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise InvalidInputError(
+                f"speed = {v!r} m/s is invalid; expected a positive finite speed"
+            )
+        object.__setattr__(self, "poles", tuple(complex(p) for p in validate_poles(self.poles)))
+        if self.duration is not None:
+            require_positive_finite("duration", self.duration)
+        require_positive_finite("sample_dt", self.sample_dt)
+        require_positive_finite("tilt_limit", self.tilt_limit)
+        if self.tilt_limit >= math.pi / 2:
+            raise InvalidInputError(f"tilt_limit = {self.tilt_limit!r} rad; expected < pi/2")
+
+    @property
+    def t_end(self) -> float:
+        """The simulated duration [s]."""
+        if self.duration is not None:
+            return float(self.duration)
+        return self.path.total_length / self.speed + SETTLE_TIME
+
+    def initial_state(self) -> State:
+        """The start: given, or straight rolling w2 = v / R at the path's start (paper Sec. 4)."""
+        if self.initial is not None:
+            return self.initial
+        return State(w2=self.speed / self.params.radius)

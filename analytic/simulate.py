@@ -1,0 +1,119 @@
+"""The paper's closed loop on the nonlinear model: (11) with (16) and u = -K y (23), SI units.
+
+Integrated with scipy's DOP853 at tight tolerances. A fall (|tilt| past the scenario's limit),
+the path frame's singularity (1 - kappa eps -> 0) or a non-finite state end the run with a
+status instead of garbage; the samples then cover what was completed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from analytic.controller import PathController
+from analytic.equations import contact_point, path_frame_rates, state_derivative
+from analytic.paths import Path
+from analytic.scenario import Scenario
+from analytic.state import N_STATE, PathState, State
+from analytic.trajectory import Status, Trajectory
+
+RTOL = 1e-10
+ATOL = 1e-11
+# Where 1 - kappa*eps falls below this the path frame (16) is about to become singular.
+PATH_FRAME_MARGIN = 0.05
+
+
+def initial_path_state(x: State, path: Path, scenario: Scenario) -> PathState:
+    """(s, eps, theta) of the initial contact point, by projection onto the path."""
+    xp, yp = contact_point(x, scenario.params)
+    s, eps = path.project(xp, yp)
+    return PathState(float(s), float(eps), float(wrap_angle(x.psi - path.heading(s))))
+
+
+def wrap_angle(a):
+    """Angle wrapped to (-pi, pi] [rad]."""
+    return -((-np.asarray(a) + np.pi) % (2 * np.pi) - np.pi)
+
+
+def state_dict(y: np.ndarray) -> dict[str, float]:
+    """A failure report: the named state at one instant."""
+    names = State._fields + PathState._fields
+    return {n: float(v) for n, v in zip(names, y, strict=True)}
+
+
+def simulate(scenario: Scenario, controller: PathController | None = None) -> Trajectory:
+    """Run ``scenario`` on the analytic model and return its `Trajectory`.
+
+    ``controller`` defaults to the paper's design at the scenario's speed and poles.
+    """
+    p, path = scenario.params, scenario.path
+    ctrl = controller or PathController.design(scenario.speed, scenario.poles, p)
+    x0 = scenario.initial_state()
+    y0 = np.concatenate(
+        [
+            np.asarray(x0, dtype=float),
+            np.asarray(initial_path_state(x0, path, scenario), dtype=float),
+        ]
+    )
+
+    def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+        x, q = State(*y[:N_STATE]), PathState(*y[N_STATE:])
+        u = ctrl.force(x, q)
+        return np.array(
+            (
+                *state_derivative(x, u, p, math),
+                *path_frame_rates(x, q, float(path.curvature(q.s)), p, math),
+            )
+        )
+
+    def fell(_t: float, y: np.ndarray) -> float:
+        return scenario.tilt_limit - abs(y[4])
+
+    def left_path(_t: float, y: np.ndarray) -> float:
+        return 1.0 - float(path.curvature(y[N_STATE])) * y[N_STATE + 1] - PATH_FRAME_MARGIN
+
+    fell.terminal = left_path.terminal = True  # type: ignore[attr-defined]
+    t_end = scenario.t_end
+    grid = np.arange(0.0, t_end + 0.5 * scenario.sample_dt, scenario.sample_dt)
+    sol = solve_ivp(
+        rhs,
+        (0.0, t_end),
+        y0,
+        method="DOP853",
+        t_eval=grid,
+        rtol=RTOL,
+        atol=ATOL,
+        events=(fell, left_path),
+    )
+    status = Status()
+    if sol.status == 1:
+        which = 0 if len(sol.t_events[0]) else 1
+        t_ev, y_ev = float(sol.t_events[which][0]), sol.y_events[which][0]
+        kind = "fell" if which == 0 else "left_path"
+        msg = (
+            f"|tilt| reached {scenario.tilt_limit:.3g} rad at t = {t_ev:.4f} s"
+            if which == 0
+            else f"1 - kappa*eps fell to {PATH_FRAME_MARGIN} at t = {t_ev:.4f} s (path frame singular)"
+        )
+        status = Status(kind, t_ev, msg, state_dict(y_ev))
+    elif sol.status < 0 or not np.all(np.isfinite(sol.y)):
+        t_bad = float(sol.t[-1]) if len(sol.t) else 0.0
+        status = Status(
+            "diverged",
+            t_bad,
+            f"integration failed at t = {t_bad:.4f} s: {sol.message}",
+            state_dict(sol.y[:, -1]) if sol.y.size else None,
+        )
+    return _trajectory(sol.t, sol.y, ctrl, scenario, status)
+
+
+def _trajectory(
+    t: np.ndarray, y: np.ndarray, ctrl: PathController, scenario: Scenario, status: Status
+) -> Trajectory:
+    x = State(*y[:N_STATE])
+    q = PathState(*y[N_STATE:])
+    u = np.asarray(ctrl.force(x, q), dtype=float) * np.ones_like(t)
+    xp, yp = contact_point(x, scenario.params)
+    return Trajectory("analytic", t, x, q, u, np.column_stack([xp, yp]), status)
