@@ -81,18 +81,17 @@ def elementary_symmetric(poles: Sequence[complex]) -> np.ndarray:
     return np.array([sum(np.prod(c) for c in combinations(lam, k)) for k in range(1, 7)]).real
 
 
-def closed_form_gains(speed: float, poles: Sequence[complex], p: Parameters) -> Gains:
-    """Gains from the closed form (26)-(27) at the contact-point speed ``speed`` [m/s].
+def closed_form(lambdas: Sequence, pitch, p: Parameters) -> tuple:
+    """K of (26) from Lambda_1..Lambda_6 of (27) at the pitch rate phi_dot_* [rad/s].
 
-    P_tilt uses the corrected expression (erratum E-26, see `analytic.printed` / the audit): the
-    printed one has wrong signs in three terms and R, g swapped in the Lambda_2 term; Table 2
-    agrees with the corrected form.
+    Plain arithmetic, so it evaluates on floats and on sympy symbols alike (the symbolic audit
+    compares this very code with the derivation). P_tilt carries the correction of erratum E2:
+    the printed bracket has wrong signs in three terms and g^2 R for g R^2 in the Lambda_2 term;
+    Table 2 agrees with the corrected form.
     """
-    lam = validate_poles(poles)
-    f = _pitch_nonzero(speed, p)
     m, R, m0, g = p.disc_mass, p.radius, p.point_mass, p.gravity
-    L1, L2, L3, L4, L5, L6 = elementary_symmetric(lam)
-    f2 = f * f
+    L1, L2, L3, L4, L5, L6 = lambdas
+    f2 = pitch * pitch
     den = 4 * m * g**2 + 48 * f2 * m * g * R + 32 * f2 * m0 * g * R
     d_tilt = (
         5
@@ -105,7 +104,13 @@ def closed_form_gains(speed: float, poles: Sequence[complex], p: Parameters) -> 
             + L1 * (4 * m * g**2 - 12 * f2 * m * g * R - 8 * f2 * m0 * g * R)
         )
     )
-    d_r = -5 * m * m0 * (R**2 * L5 + g * R * L3 + g**2 * L1) / (den / 4)
+    d_r = (
+        -5
+        * m
+        * m0
+        * (R**2 * L5 + g * R * L3 + g**2 * L1)
+        / (m * g**2 + 12 * f2 * m * g * R + 8 * f2 * m0 * g * R)
+    )
     p_tilt = (
         -m
         / den
@@ -120,7 +125,7 @@ def closed_form_gains(speed: float, poles: Sequence[complex], p: Parameters) -> 
     )
     p_r = (
         m0
-        / (R * den / 4)
+        / (m * g**2 * R + 12 * f2 * m * g * R**2 + 8 * f2 * m0 * g * R**2)
         * (
             5 * m * R**3 * L6
             + 5 * m * g * R**2 * L4
@@ -131,8 +136,15 @@ def closed_form_gains(speed: float, poles: Sequence[complex], p: Parameters) -> 
         )
     )
     p_lat = 5 * m * R / (8 * f2 * g) * L6
-    p_head = -5 * m * R**2 / (8 * f * g) * L5
-    return Gains(d_tilt, d_r, p_tilt, p_r, p_lat, p_head)
+    p_head = -5 * m * R**2 / (8 * pitch * g) * L5
+    return d_tilt, d_r, p_tilt, p_r, p_lat, p_head
+
+
+def closed_form_gains(speed: float, poles: Sequence[complex], p: Parameters) -> Gains:
+    """Gains from the closed form (26)-(27) at the contact-point speed ``speed`` [m/s]."""
+    lam = validate_poles(poles)
+    f = _pitch_nonzero(speed, p)
+    return Gains(*(float(k) for k in closed_form(elementary_symmetric(lam), f, p)))
 
 
 def loop_matrices(speed: float, p: Parameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -6,6 +6,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from analytic.errors import InvalidInputError
 from analytic.gains import PAPER_POLES, validate_poles
 from analytic.params import TABLE_1, Parameters, require_positive_finite
@@ -57,11 +59,22 @@ class Scenario:
             raise InvalidInputError(f"tilt_limit = {self.tilt_limit!r} rad; expected < pi/2")
 
     @property
+    def n_steps(self) -> int:
+        """Number of output intervals: the duration (default: the path's length over the speed
+        plus `SETTLE_TIME`) rounded up to whole samples."""
+        t = self.duration
+        if t is None:
+            t = self.path.total_length / self.speed + SETTLE_TIME
+        return max(1, math.ceil(t / self.sample_dt - 1e-9))
+
+    @property
     def t_end(self) -> float:
         """The simulated duration [s]."""
-        if self.duration is not None:
-            return float(self.duration)
-        return self.path.total_length / self.speed + SETTLE_TIME
+        return self.n_steps * self.sample_dt
+
+    def time_grid(self) -> np.ndarray:
+        """The output grid both simulators sample on: 0, dt, ..., t_end [s]."""
+        return self.sample_dt * np.arange(self.n_steps + 1)
 
     def initial_state(self) -> State:
         """The start: given, or straight rolling w2 = v / R at the path's start (paper Sec. 4)."""

@@ -75,8 +75,8 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
         return 1.0 - float(path.curvature(y[N_STATE])) * y[N_STATE + 1] - PATH_FRAME_MARGIN
 
     fell.terminal = left_path.terminal = True  # type: ignore[attr-defined]
-    t_end = scenario.t_end
-    grid = np.arange(0.0, t_end + 0.5 * scenario.sample_dt, scenario.sample_dt)
+    grid = scenario.time_grid()
+    t_end = float(grid[-1])
     sol = solve_ivp(
         rhs,
         (0.0, t_end),

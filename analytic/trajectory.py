@@ -84,12 +84,6 @@ class Trajectory:
                 "tilt": mx(self.state.tilt),
                 "slider_pos": mx(self.state.slider_pos),
             },
-            "status": self.status.kind
-            if self.status.ok
-            else {
-                "kind": self.status.kind,
-                "time": self.status.time,
-                "message": self.status.message,
-                "state": self.status.state,
-            },
+            "status": self.status.kind,
+            "failure": None if self.status.ok else self.status.as_dict(),
         }

@@ -1,0 +1,501 @@
+"""Planned paths in the ground plane (paper Sec. 3), SI units (m, rad, 1/m).
+
+A path is parametrised by its arc length s [m]: desired heading psi_des(s) [rad], signed curvature
+kappa(s) = d psi_des / ds [1/m] (kappa > 0 turns left) and position (x(s), y(s)) [m].
+`Path.project` finds the closest path point D of a ground point (the contact point P'): its arc
+length s and the signed lateral error epsilon of eq. (16), positive to the left of the direction
+of travel, so that (x, y) = point(s) + epsilon * normal(s).
+
+Beyond the designed part [0, total_length] a `LaneChange` continues as straight lines (the lead-in
+extended backwards, the lead-out forever), a `Circle` repeats itself (s is not wrapped) and a
+`StraightLine` has no ends, so s may be any real number.
+"""
+
+from __future__ import annotations
+
+import bisect
+import cmath
+import math
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy.optimize import brentq
+from scipy.special import fresnel
+
+from analytic.errors import InvalidInputError
+from analytic.params import require_positive_finite
+from analytic.state import PathState
+
+Array = npt.NDArray[np.float64]
+FloatOrArray = Any  # float for a scalar argument, ndarray (same shape) for an array argument
+
+NEWTON_TOL = 1e-12
+"""The projection's Newton iteration stops at |(P' - D) . tangent| <= NEWTON_TOL (1 + |x| + |y|) [m]."""
+NEWTON_MAX_ITER = 30
+_MIN_DENOMINATOR = 0.1  # floor of 1 - kappa eps in the Newton step (points near the evolute)
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(24)
+
+
+def wrap_angle(angle: FloatOrArray) -> FloatOrArray:
+    """``angle`` [rad] wrapped to (-pi, pi] (values already there unchanged); float or ndarray."""
+    if np.ndim(angle) == 0:
+        a = float(angle)
+        if -math.pi < a <= math.pi:
+            return a
+        a = math.pi - (math.pi - a) % (2.0 * math.pi)
+        return a + 2.0 * math.pi if a <= -math.pi else a
+    a = np.asarray(angle, dtype=float)
+    w = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    w = np.where(w <= -np.pi, w + 2.0 * np.pi, w)
+    return np.where((a > -np.pi) & (a <= np.pi), a, w)
+
+
+def _finite(name: str, value: Any, expected: str = "a finite number") -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} = {value!r} is not a number; expected {expected}") from None
+    if not math.isfinite(x):
+        raise InvalidInputError(f"{name} = {value!r} is invalid; expected {expected}")
+    return x
+
+
+def _finite_array(name: str, value: Any) -> Array:
+    a = np.asarray(value, dtype=float)
+    bad = ~np.isfinite(a)
+    if bad.any():
+        i = tuple(int(j) for j in np.argwhere(bad)[0])
+        where = ", ".join(map(str, i))
+        raise InvalidInputError(
+            f"{name}[{where}] = {float(a[i])!r} is invalid; expected finite numbers"
+        )
+    return a
+
+
+def _origin(value: Any) -> tuple[float, float]:
+    try:
+        x, y = value
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"origin = {value!r} is invalid; expected a pair (x, y) [m]") from None
+    return _finite("origin x", x), _finite("origin y", y)
+
+
+class Path(ABC):
+    """A planned path in the ground plane, parametrised by arc length s [m].
+
+    Every method is vectorised: a float argument gives a float, an array gives arrays of its shape.
+    """
+
+    total_length: float
+    """Length of the designed part of the path [m] (inf when it has no end)."""
+
+    # -- to be provided by a concrete path ------------------------------------------------------
+
+    @property
+    @abstractmethod
+    def max_curvature(self) -> float:
+        """max |kappa(s)| over all s [1/m]."""
+
+    @abstractmethod
+    def _frame(self, s: Array) -> tuple[Array, Array, Array, Array]:
+        """(x [m], y [m], psi_des [rad], kappa [1/m]) at the arc lengths ``s`` (a 1-D array)."""
+
+    def _frame_scalar(self, s: float) -> tuple[float, float, float, float]:
+        """`_frame` for one float s; override with a faster scalar version."""
+        x, y, psi, kappa = self._frame(np.array([s]))
+        return float(x[0]), float(y[0]), float(psi[0]), float(kappa[0])
+
+    def _global_project(self, px: Array, py: Array) -> tuple[Array, Array]:
+        """(s, eps) of the globally closest path points of the 1-D arrays of points (px, py)."""
+        raise NotImplementedError
+
+    # -- the public interface -----------------------------------------------------------------
+
+    def max_feasible_lateral_error(self) -> float:
+        """1 / max|kappa| [m] (inf if straight): eq. (16) is singular where 1 - kappa eps = 0."""
+        k = self.max_curvature
+        return math.inf if k == 0.0 else 1.0 / k
+
+    def _evaluate(self, s: FloatOrArray) -> tuple[Any, Any, Any, Any]:
+        if np.ndim(s) == 0:
+            return self._frame_scalar(_finite("s", s))
+        a = _finite_array("s", s)
+        return tuple(v.reshape(a.shape) for v in self._frame(a.ravel()))  # type: ignore[return-value]
+
+    def curvature(self, s: FloatOrArray) -> FloatOrArray:
+        """kappa(s) [1/m], positive for a left turn."""
+        return self._evaluate(s)[3]
+
+    def heading(self, s: FloatOrArray) -> FloatOrArray:
+        """psi_des(s) [rad], not wrapped (continuous in s)."""
+        return self._evaluate(s)[2]
+
+    def point(self, s: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray]:
+        """(x(s), y(s)) [m]."""
+        x, y, _, _ = self._evaluate(s)
+        return x, y
+
+    def tangent(self, s: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray]:
+        """Unit tangent (cos psi_des, sin psi_des) = d point / ds."""
+        psi = self.heading(s)
+        return np.cos(psi), np.sin(psi)
+
+    def normal(self, s: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray]:
+        """Unit left normal (-sin psi_des, cos psi_des)."""
+        psi = self.heading(s)
+        return -np.sin(psi), np.cos(psi)
+
+    def heading_error(self, psi: FloatOrArray, s: FloatOrArray) -> FloatOrArray:
+        """theta = psi - psi_des(s) wrapped to (-pi, pi] [rad]; ``psi`` is the yaw [rad]."""
+        if np.ndim(psi) == 0 and np.ndim(s) == 0:
+            return wrap_angle(_finite("psi", psi) - self.heading(s))
+        return wrap_angle(_finite_array("psi", psi) - self.heading(s))
+
+    def project(
+        self, x: FloatOrArray, y: FloatOrArray, s_hint: FloatOrArray | None = None
+    ) -> tuple[FloatOrArray, FloatOrArray]:
+        """(s [m], eps [m]) of the path point D closest to the ground point (x, y) [m].
+
+        With ``s_hint`` (e.g. the previous sample's s) a few Newton iterations on
+        f(s) = (P' - point(s)) . tangent(s) = 0 start from it and find the nearby closest point
+        (falling back to the global search if they do not converge); without it the global
+        closest point is found. Arrays of points (and hints) are projected elementwise.
+        """
+        if np.ndim(x) == 0 and np.ndim(y) == 0 and np.ndim(s_hint) == 0:
+            px, py = _finite("x", x), _finite("y", y)
+            hint = None if s_hint is None else _finite("s_hint", s_hint)
+            return self._project_scalar(px, py, hint)
+        ax, ay = np.broadcast_arrays(_finite_array("x", x), _finite_array("y", y))
+        px, py = ax.ravel(), ay.ravel()
+        hint = None
+        if s_hint is not None:
+            hint = np.broadcast_to(_finite_array("s_hint", s_hint), ax.shape).ravel()
+        s, eps = self._project_array(px, py, hint)
+        return s.reshape(ax.shape), eps.reshape(ax.shape)
+
+    def path_state(
+        self, x: FloatOrArray, y: FloatOrArray, psi: FloatOrArray, s_hint: FloatOrArray | None = None
+    ) -> PathState:
+        """PathState(s, eps, theta) of eq. (16) for the contact point (x, y) [m] and yaw psi [rad]."""
+        s, eps = self.project(x, y, s_hint)
+        return PathState(s, eps, self.heading_error(psi, s))
+
+    # -- the projection machinery -------------------------------------------------------------
+
+    def _project_scalar(self, px: float, py: float, hint: float | None) -> tuple[float, float]:
+        if hint is not None:
+            s, tol = hint, NEWTON_TOL * (1.0 + abs(px) + abs(py))
+            for _ in range(NEWTON_MAX_ITER):
+                x0, y0, psi, kappa = self._frame_scalar(s)
+                dx, dy = px - x0, py - y0
+                c, sn = math.cos(psi), math.sin(psi)
+                along, eps = dx * c + dy * sn, dy * c - dx * sn
+                if abs(along) <= tol:
+                    return s, eps
+                s += along / max(1.0 - kappa * eps, _MIN_DENOMINATOR)
+        s_arr, eps_arr = self._project_array(np.array([px]), np.array([py]), None)
+        return float(s_arr[0]), float(eps_arr[0])
+
+    def _project_array(self, px: Array, py: Array, hint: Array | None) -> tuple[Array, Array]:
+        if hint is None:
+            return self._global_project(px, py)
+        s, eps, ok = self._newton(px, py, hint.astype(float, copy=True))
+        if not ok.all():
+            s[~ok], eps[~ok] = self._global_project(px[~ok], py[~ok])
+        return s, eps
+
+    def _newton(
+        self,
+        px: Array,
+        py: Array,
+        s: Array,
+        lo: float = -math.inf,
+        hi: float = math.inf,
+        max_step: float = math.inf,
+    ) -> tuple[Array, Array, Array]:
+        """Vectorised Newton iteration for f(s) = 0 from ``s``, kept in [lo, hi].
+
+        Steps are clipped to ``max_step`` where kappa != 0 (on straight pieces a step is exact).
+        Returns (s, eps, done); done is False where it did not converge; it is True at a bound
+        that the iteration pushes against.
+        """
+        tol = NEWTON_TOL * (1.0 + np.abs(px) + np.abs(py))
+        for it in range(NEWTON_MAX_ITER + 1):
+            x0, y0, psi, kappa = self._frame(s)
+            dx, dy = px - x0, py - y0
+            c, sn = np.cos(psi), np.sin(psi)
+            along, eps = dx * c + dy * sn, dy * c - dx * sn
+            done = (
+                (np.abs(along) <= tol) | ((s <= lo) & (along < 0)) | ((s >= hi) & (along > 0))
+            )
+            if done.all() or it == NEWTON_MAX_ITER:
+                break
+            step = along / np.maximum(1.0 - kappa * eps, _MIN_DENOMINATOR)
+            step = np.where(kappa == 0.0, step, np.clip(step, -max_step, max_step))
+            s = np.clip(np.where(done, s, s + step), lo, hi)
+        return s, eps, done
+
+
+class StraightLine(Path):
+    """The straight line through ``origin`` (x, y) [m] with heading ``heading`` [rad]; no ends."""
+
+    total_length = math.inf
+
+    def __init__(self, heading: float = 0.0, origin: tuple[float, float] = (0.0, 0.0)) -> None:
+        self.psi0 = _finite("heading", heading, "a finite angle [rad]")
+        self.origin = _origin(origin)
+
+    def __repr__(self) -> str:
+        return f"StraightLine(heading={self.psi0!r}, origin={self.origin!r})"
+
+    @property
+    def max_curvature(self) -> float:
+        return 0.0
+
+    def _frame(self, s: Array) -> tuple[Array, Array, Array, Array]:
+        x0, y0 = self.origin
+        return (
+            x0 + s * math.cos(self.psi0),
+            y0 + s * math.sin(self.psi0),
+            np.full_like(s, self.psi0),
+            np.zeros_like(s),
+        )
+
+    def _frame_scalar(self, s: float) -> tuple[float, float, float, float]:
+        x0, y0 = self.origin
+        return x0 + s * math.cos(self.psi0), y0 + s * math.sin(self.psi0), self.psi0, 0.0
+
+    def _project_scalar(self, px: float, py: float, hint: float | None) -> tuple[float, float]:
+        dx, dy = px - self.origin[0], py - self.origin[1]
+        c, sn = math.cos(self.psi0), math.sin(self.psi0)
+        return dx * c + dy * sn, dy * c - dx * sn
+
+    def _project_array(self, px: Array, py: Array, hint: Array | None) -> tuple[Array, Array]:
+        return self._global_project(px, py)
+
+    def _global_project(self, px: Array, py: Array) -> tuple[Array, Array]:
+        dx, dy = px - self.origin[0], py - self.origin[1]
+        c, sn = math.cos(self.psi0), math.sin(self.psi0)
+        return dx * c + dy * sn, dy * c - dx * sn
+
+
+class Circle(Path):
+    """A circle of signed ``radius`` [m] starting at ``origin`` with heading ``heading`` [rad].
+
+    radius > 0 turns left (kappa = 1 / radius > 0), radius < 0 turns right. The circle repeats:
+    s is not wrapped (heading keeps growing); `total_length` is one lap, 2 pi |radius|.
+    A projection without hint returns s in [0, total_length); with a hint, the lap nearest to it.
+    """
+
+    def __init__(
+        self, radius: float, heading: float = 0.0, origin: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        r = _finite("radius", radius, "a nonzero finite radius [m] (negative turns right)")
+        if r == 0.0:
+            raise InvalidInputError(
+                f"radius = {radius!r} is invalid; expected a nonzero finite radius [m] "
+                "(negative turns right)"
+            )
+        self.radius = r
+        self.psi0 = _finite("heading", heading, "a finite angle [rad]")
+        self.origin = _origin(origin)
+        self.total_length = 2.0 * math.pi * abs(r)
+        # centre = origin + radius * left normal at s = 0
+        self.centre = (
+            self.origin[0] - r * math.sin(self.psi0),
+            self.origin[1] + r * math.cos(self.psi0),
+        )
+
+    def __repr__(self) -> str:
+        return f"Circle(radius={self.radius!r}, heading={self.psi0!r}, origin={self.origin!r})"
+
+    @property
+    def max_curvature(self) -> float:
+        return 1.0 / abs(self.radius)
+
+    def _frame(self, s: Array) -> tuple[Array, Array, Array, Array]:
+        r, (cx, cy) = self.radius, self.centre
+        psi = self.psi0 + s / r
+        return cx + r * np.sin(psi), cy - r * np.cos(psi), psi, np.full_like(s, 1.0 / r)
+
+    def _frame_scalar(self, s: float) -> tuple[float, float, float, float]:
+        r, (cx, cy) = self.radius, self.centre
+        psi = self.psi0 + s / r
+        return cx + r * math.sin(psi), cy - r * math.cos(psi), psi, 1.0 / r
+
+    def _closed_form(self, px: Any, py: Any, hint: Any) -> tuple[Any, Any]:
+        # P' = centre - (radius - eps) * normal(s): the direction of P' from the centre gives s.
+        r, (cx, cy), lap = self.radius, self.centre, self.total_length
+        dx, dy = px - cx, py - cy
+        sign = math.copysign(1.0, r)
+        eps = r - sign * np.hypot(dx, dy)
+        s = np.mod(r * (np.arctan2(sign * dx, -sign * dy) - self.psi0), lap)
+        s = np.where(s >= lap, s - lap, s)
+        if hint is not None:
+            s = s + lap * np.round((hint - s) / lap)
+        return s, eps
+
+    def _project_scalar(self, px: float, py: float, hint: float | None) -> tuple[float, float]:
+        s, eps = self._closed_form(px, py, hint)
+        return float(s), float(eps)
+
+    def _project_array(self, px: Array, py: Array, hint: Array | None) -> tuple[Array, Array]:
+        return self._closed_form(px, py, hint)
+
+    def _global_project(self, px: Array, py: Array) -> tuple[Array, Array]:
+        return self._closed_form(px, py, None)
+
+
+class _Clothoid:
+    """A piece with kappa = k0 + c u and psi = psi0 + k0 u + c u^2 / 2 for u = s - s0 >= 0.
+
+    Position: exact, via Fresnel integrals (c != 0) or the arc / line formula (c == 0).
+    """
+
+    def __init__(self, s0: float, z0: complex, psi0: float, k0: float, c: float) -> None:
+        self.s0, self.z0, self.psi0, self.k0, self.c = s0, z0, psi0, k0, c
+        if c != 0.0:
+            # psi = sg (phi0 + pi/2 tau^2) with tau = a (u + k0 / c): int e^{i psi} du in Fresnel form
+            self.sg = math.copysign(1.0, c)
+            self.a = math.sqrt(abs(c) / math.pi)
+            self.shift = k0 / c
+            phi0 = self.sg * psi0 - k0 * k0 / (2.0 * abs(c))
+            self.factor = math.sqrt(math.pi / abs(c)) * cmath.exp(1j * self.sg * phi0)
+            self.S0, self.C0 = (float(v) for v in fresnel(self.a * self.shift))
+
+    def evaluate(self, u: Any) -> tuple[Any, Any, Any]:
+        """(z = x + i y [m], psi [rad], kappa [1/m]) at u = s - s0 (float or ndarray)."""
+        k0, c = self.k0, self.c
+        psi = self.psi0 + u * (k0 + 0.5 * c * u)
+        kappa = k0 + c * u
+        if c != 0.0:
+            S, C = fresnel(self.a * (u + self.shift))
+            dz = self.factor * ((C - self.C0) + 1j * self.sg * (S - self.S0))
+        elif k0 != 0.0:  # circular arc, written without cancellation for small k0 u
+            dz = u * np.exp(1j * (self.psi0 + 0.5 * k0 * u)) * np.sinc(k0 * u / (2.0 * math.pi))
+        else:
+            dz = u * cmath.exp(1j * self.psi0)
+        return self.z0 + dz, psi, kappa
+
+
+def _lane_change_ratio(a: float) -> float:
+    """Y / Lc of the three-clothoid lane change with kmax Lc = a, by 24-point Gauss-Legendre.
+
+    With v = u / Lc the heading is a h(v): h = 2 v^2 on [0, 1/4], 1/8 + w - 2 w^2 (w = v - 1/4)
+    on [1/4, 1/2], and symmetric about v = 1/2; so Y / Lc = 2 int_0^(1/2) sin(a h(v)) dv.
+    (Independent of the Fresnel positions; accurate to machine precision for a <= 2 pi.)
+    """
+    v = 0.125 * (_GAUSS_X + 1.0)  # nodes on [0, 1/4], weights * 1/8
+    first = np.sum(_GAUSS_W * np.sin(a * 2.0 * v * v))
+    second = np.sum(_GAUSS_W * np.sin(a * (0.125 + v - 2.0 * v * v)))
+    return float(2.0 * 0.125 * (first + second))
+
+
+_MAX_RATIO = _lane_change_ratio(2.0 * math.pi)  # Y / Lc where the peak heading reaches pi/2
+
+
+class LaneChange(Path):
+    """Lane change of the paper (Sec. 3) starting at the origin with heading +x.
+
+    A straight lead-in of length ``lead_in`` L0 [m]; three clothoids of lengths Lc/4, Lc/2, Lc/4
+    (Lc = ``length`` [m]) whose curvature runs linearly 0 -> kmax -> -kmax -> 0; then a straight
+    lead-out with heading 0 at lateral offset y = ``offset`` Y [m] (Y > 0: to the left).
+    kmax [1/m] is solved (brentq) so the offset is Y; the peak heading, kmax Lc / 4 at the middle,
+    must stay <= pi/2, hence Y <= 0.5953 Lc (`max_offset`). Positions are exact (Fresnel
+    integrals, scipy.special.fresnel): error ~1e-15 relative to the path length (tested < 1e-9 m).
+    """
+
+    def __init__(self, offset: float, length: float, lead_in: float = 2.0) -> None:
+        self.offset = require_positive_finite("offset", offset)
+        self.length = require_positive_finite("length", length)
+        self.lead_in = _finite("lead_in", lead_in, "a non-negative finite length [m]")
+        if self.lead_in < 0.0:
+            raise InvalidInputError(
+                f"lead_in = {lead_in!r} is invalid; expected a non-negative finite length [m]"
+            )
+        ratio = self.offset / self.length
+        if ratio > _MAX_RATIO:
+            raise InvalidInputError(
+                f"offset = {offset!r} is too large for length = {length!r}: a three-clothoid lane "
+                f"change needs offset <= {_MAX_RATIO:.6f} * length = {self.max_offset(self.length):.6g}"
+                " m (otherwise the heading would exceed pi/2); lengthen it or reduce the offset"
+            )
+        a = brentq(
+            lambda a: _lane_change_ratio(a) - ratio, 0.0, 2.0 * math.pi,
+            xtol=1e-300, rtol=4.0 * np.finfo(float).eps, maxiter=200,
+        )
+        self.kmax = float(a) / self.length
+        """Peak curvature [1/m]."""
+        self.total_length = self.lead_in + self.length
+        L0, Lc, k = self.lead_in, self.length, self.kmax
+        pieces = [(L0, 0.0, 0.0), (Lc / 4, 0.0, 4 * k / Lc), (Lc / 2, k, -4 * k / Lc),
+                  (Lc / 4, -k, 4 * k / Lc)]
+        self._pieces: list[_Clothoid] = []
+        s0, z0, psi0 = 0.0, 0j, 0.0
+        for n, k0, c in pieces:
+            seg = _Clothoid(s0, z0, psi0, k0, c)
+            self._pieces.append(seg)
+            z0, psi0, _ = seg.evaluate(n)
+            s0 += n
+        self._pieces.append(_Clothoid(s0, complex(z0), 0.0, 0.0, 0.0))  # lead-out, heading 0
+        self._starts = [p.s0 for p in self._pieces]
+        self.joints = tuple(self._starts)
+        """Arc lengths [m] where the pieces meet: 0, L0, L0 + Lc/4, L0 + 3 Lc/4, L0 + Lc."""
+        n_grid = max(65, math.ceil(Lc * k / 0.02) + 1)  # spacing <= 0.02 / kmax
+        self._grid_s = np.linspace(L0, self.total_length, n_grid)
+        gx, gy, _, _ = self._frame(self._grid_s)
+        self._grid_xy = (gx, gy)
+
+    def __repr__(self) -> str:
+        return f"LaneChange(offset={self.offset!r}, length={self.length!r}, lead_in={self.lead_in!r})"
+
+    @staticmethod
+    def max_offset(length: float) -> float:
+        """Largest offset Y [m] feasible for a lane change of ``length`` Lc [m] (heading <= pi/2)."""
+        return _MAX_RATIO * require_positive_finite("length", length)
+
+    @property
+    def max_curvature(self) -> float:
+        return self.kmax
+
+    def _frame(self, s: Array) -> tuple[Array, Array, Array, Array]:
+        idx = np.maximum(np.searchsorted(self._starts, s, side="right") - 1, 0)
+        x, y, psi, kappa = (np.empty_like(s) for _ in range(4))
+        for i, seg in enumerate(self._pieces):
+            m = idx == i
+            if m.any():
+                z, psi[m], kappa[m] = seg.evaluate(s[m] - seg.s0)
+                x[m], y[m] = np.real(z), np.imag(z)
+        return x, y, psi, kappa
+
+    def _frame_scalar(self, s: float) -> tuple[float, float, float, float]:
+        seg = self._pieces[max(bisect.bisect_right(self._starts, s) - 1, 0)]
+        z, psi, kappa = seg.evaluate(s - seg.s0)
+        return float(z.real), float(z.imag), float(psi), float(kappa)
+
+    def _global_project(self, px: Array, py: Array) -> tuple[Array, Array]:
+        L0, L = self.lead_in, self.total_length
+        end_x, end_y = self._pieces[-1].z0.real, self._pieces[-1].z0.imag
+        # the half-lines s <= L0 (heading 0 from the origin) and s >= L (heading 0 from the end)
+        s_in = np.minimum(px, L0)
+        s_out = L + np.maximum(px - end_x, 0.0)
+        d_in = (px - s_in) ** 2 + py**2
+        d_out = (px - end_x - (s_out - L)) ** 2 + (py - end_y) ** 2
+        # the clothoids [L0, L]: nearest grid point, then Newton kept inside
+        gx, gy = self._grid_xy
+        j = np.empty(px.shape, dtype=int)
+        chunk = max(1, 2_000_000 // gx.size)
+        for a in range(0, px.size, chunk):
+            b = a + chunk
+            d2 = (px[a:b, None] - gx) ** 2 + (py[a:b, None] - gy) ** 2
+            j[a:b] = np.argmin(d2, axis=1)
+        h = self._grid_s[1] - self._grid_s[0]
+        s_mid, _, _ = self._newton(px, py, self._grid_s[j], lo=L0, hi=L, max_step=2.0 * h)
+        mx, my, _, _ = self._frame(s_mid)
+        d_mid = (px - mx) ** 2 + (py - my) ** 2
+        s = np.where(d_in <= d_mid, s_in, s_mid)
+        s = np.where(d_out < np.minimum(d_in, d_mid), s_out, s)
+        x0, y0, psi, _ = self._frame(s)
+        return s, (py - y0) * np.cos(psi) - (px - x0) * np.sin(psi)

@@ -1,0 +1,108 @@
+"""The paper's two lane changes as presets, and scenarios built from plain options.
+
+The paper gives no lane-change geometry. With Y = 1 m, the clothoid length Lc of each preset is
+calibrated so that max|u| matches the paper's figure (about 2.5 N at 1 m/s, about 15 N at
+5 m/s): `calibrate_length` solves max|u|(Lc) = target with brentq on the analytic closed loop;
+`python -m analytic.presets` reruns it. The results are fixed here and tested.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from scipy.optimize import brentq
+
+from analytic.errors import InvalidInputError
+from analytic.gains import PAPER_POLES
+from analytic.paths import LaneChange
+from analytic.scenario import Scenario
+
+DEFAULT_LEAD_IN = 2.0  # L0 [m]
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A paper case: speed [m/s], offset Y [m], clothoid length Lc [m], target max|u| [N]."""
+
+    speed: float
+    offset: float
+    length: float
+    u_max_paper: float
+
+    def scenario(self, name: str) -> Scenario:
+        path = LaneChange(offset=self.offset, length=self.length, lead_in=DEFAULT_LEAD_IN)
+        return Scenario(path=path, speed=self.speed, poles=PAPER_POLES, name=name)
+
+
+# Lc from `python -m analytic.presets` (calibrate_length, brentq to 1e-4 m).
+PRESETS: dict[str, Preset] = {
+    "paper-slow": Preset(speed=1.0, offset=1.0, length=4.8469, u_max_paper=2.5),
+    "paper-fast": Preset(speed=5.0, offset=1.0, length=12.1895, u_max_paper=15.0),
+}
+
+
+def preset(name: str) -> Scenario:
+    """The scenario of preset ``name`` (``paper-slow`` or ``paper-fast``)."""
+    if name not in PRESETS:
+        raise InvalidInputError(f"preset {name!r} is unknown; expected one of {sorted(PRESETS)}")
+    return PRESETS[name].scenario(name)
+
+
+def scenario_from_options(
+    preset: str | None = None,
+    speed: float | None = None,
+    offset: float | None = None,
+    length: float | None = None,
+    lead_in: float | None = None,
+    poles: Sequence[complex] | None = None,
+    duration: float | None = None,
+) -> Scenario:
+    """A preset with overrides, or a lane change from speed, offset and length (all SI)."""
+    base = PRESETS.get(preset) if preset is not None else None
+    if preset is not None and base is None:
+        raise InvalidInputError(f"preset {preset!r} is unknown; expected one of {sorted(PRESETS)}")
+    if base is None and None in (speed, offset, length):
+        missing = [
+            n
+            for n, v in (("--speed", speed), ("--offset", offset), ("--length", length))
+            if v is None
+        ]
+        raise InvalidInputError(
+            f"missing {', '.join(missing)}: give --preset NAME or all of --speed, --offset, --length"
+        )
+    v = speed if speed is not None else base.speed
+    path = LaneChange(
+        offset=offset if offset is not None else base.offset,
+        length=length if length is not None else base.length,
+        lead_in=lead_in if lead_in is not None else DEFAULT_LEAD_IN,
+    )
+    name = preset if preset and (speed, offset, length, lead_in, poles) == (None,) * 5 else "custom"
+    return Scenario(
+        path=path,
+        speed=v,
+        poles=tuple(poles) if poles is not None else PAPER_POLES,
+        duration=duration,
+        name=name,
+    )
+
+
+def u_max_for_length(speed: float, offset: float, length: float) -> float:
+    """max|u| [N] of the analytic closed loop for a lane change of clothoid length ``length``."""
+    from analytic.simulate import simulate
+
+    sc = Scenario(
+        path=LaneChange(offset=offset, length=length, lead_in=DEFAULT_LEAD_IN), speed=speed
+    )
+    return float(simulate(sc).summary()["u_max"])
+
+
+def calibrate_length(speed: float, offset: float, u_target: float, lo: float, hi: float) -> float:
+    """Lc [m] with max|u| = u_target [N]; max|u| falls as the lane change gets longer."""
+    return brentq(lambda lc: u_max_for_length(speed, offset, lc) - u_target, lo, hi, xtol=1e-4)
+
+
+if __name__ == "__main__":
+    for n, pr in PRESETS.items():
+        lc = calibrate_length(pr.speed, pr.offset, pr.u_max_paper, 1.0, 200.0)
+        print(f"{n}: Lc = {lc:.4f} m, max|u| = {u_max_for_length(pr.speed, pr.offset, lc):.4f} N")

@@ -1,0 +1,234 @@
+"""The mapping between MuJoCo's (qpos, qvel) and the analytic `State` of eq. (11).
+
+Layout (checked by `unicycle_mj.model.load_model`):
+    qpos = [x_G, y_G, z_G, quat_w, quat_x, quat_y, quat_z, r]            (8)
+    qvel = [v_G (world frame, 3), omega (wheel body frame, 3), r_dot]   (7)
+
+Wheel orientation = Rz(psi) Rx(tilt) Ry(phi); its local y axis is the axle, its origin is G.
+F2 = Rz(psi) Rx(tilt) is the axle frame of the paper, in which omega has the components
+(w1, w2, w3) of eq. (5)/(10). Every function broadcasts over leading axes, so one call maps many
+samples; with 1-D input it returns numpy scalars.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import mujoco
+import numpy as np
+
+from analytic.equations import contact_point as analytic_contact_point
+from analytic.params import Parameters
+from analytic.state import State
+
+NQ, NV = 8, 7
+
+
+class RollingResiduals(NamedTuple):
+    """How far a MuJoCo state is from the ideal rolling constraints (2)-(7).
+
+    Attributes:
+        slip: velocity of the wheel's material point at the contact P, v_G + omega x r_GP,
+            in the earth frame [m/s], shape (..., 3); zero for ideal rolling, eq. (2)-(3).
+        height_error: z_G - R cos(tilt) [m], eq. (7); negative when the contact penetrates.
+    """
+
+    slip: np.ndarray
+    height_error: np.ndarray
+
+
+def quat_from_euler(psi: Any, tilt: Any, phi: Any) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of Rz(psi) Rx(tilt) Ry(phi), shape (..., 4)."""
+    cz, sz = np.cos(np.multiply(psi, 0.5)), np.sin(np.multiply(psi, 0.5))
+    cx, sx = np.cos(np.multiply(tilt, 0.5)), np.sin(np.multiply(tilt, 0.5))
+    cy, sy = np.cos(np.multiply(phi, 0.5)), np.sin(np.multiply(phi, 0.5))
+    return np.stack(
+        [
+            cz * cx * cy - sz * sx * sy,
+            cz * sx * cy - sz * cx * sy,
+            cz * cx * sy + sz * sx * cy,
+            sz * cx * cy + cz * sx * sy,
+        ],
+        axis=-1,
+    )
+
+
+def rotation_from_quat(quat: Any) -> np.ndarray:
+    """Rotation matrix (body to world) of quaternion(s) (w, x, y, z), shape (..., 3, 3).
+
+    The quaternion is normalised first, as MuJoCo does.
+    """
+    q = np.asarray(quat, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    rows = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def euler_from_rotation(rot: np.ndarray) -> tuple[Any, Any, Any]:
+    """(psi, tilt, phi) [rad] of rot = Rz(psi) Rx(tilt) Ry(phi), for |tilt| < pi/2.
+
+    The axle y2 = rot[:, 1] = (-sin psi cos tilt, cos psi cos tilt, sin tilt) gives psi and tilt;
+    the bottom row rot[2] = (-cos tilt sin phi, sin tilt, cos tilt cos phi) gives phi.
+    psi and phi are returned in (-pi, pi].
+    """
+    y2x, y2y, y2z = rot[..., 0, 1], rot[..., 1, 1], rot[..., 2, 1]
+    psi = np.arctan2(-y2x, y2y)
+    tilt = np.arctan2(y2z, np.hypot(y2x, y2y))
+    phi = np.arctan2(-rot[..., 2, 0], rot[..., 2, 2])
+    return psi, tilt, phi
+
+
+def _unwrap(angle: Any, reference: Any) -> Any:
+    """``angle`` shifted by a multiple of 2 pi to lie within pi of ``reference``."""
+    return reference + np.remainder(angle - reference + np.pi, 2 * np.pi) - np.pi
+
+
+def _axle_frame(psi: Any, tilt: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Earth-frame unit vectors x2, y2, z2 of F2 = Rz(psi) Rx(tilt), each shape (..., 3)."""
+    sp, cp, st, ct = np.sin(psi), np.cos(psi), np.sin(tilt), np.cos(tilt)
+    zero = np.zeros_like(sp * ct)
+    x2 = np.stack([cp + zero, sp + zero, zero], axis=-1)
+    y2 = np.stack([-sp * ct, cp * ct, st + zero], axis=-1)
+    z2 = np.stack([sp * st, -cp * st, ct + zero], axis=-1)
+    return x2, y2, z2
+
+
+def to_mujoco(x: State, params: Parameters) -> tuple[np.ndarray, np.ndarray]:
+    """(qpos (..., 8), qvel (..., 7)) of the analytic state ``x``, exactly on the constraints.
+
+    z_G = R cos(tilt), eq. (7); v_G = R (w2 x2 - w1 y2), the rolling velocity (6)-(7);
+    omega_body = Ry(phi)^T (w1, w2, w3); r_dot = sigma_r + w1 R, eq. (10).
+    """
+    R = params.radius
+    tilt, phi = np.asarray(x.tilt, dtype=float), np.asarray(x.phi, dtype=float)
+    x2, y2, _ = _axle_frame(x.psi, tilt)
+    w1, w2, w3 = (np.asarray(w, dtype=float) for w in (x.w1, x.w2, x.w3))
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    shape = np.broadcast_shapes(np.shape(x.x_G), np.shape(x.y_G), tilt.shape, phi.shape,
+                                w1.shape, w2.shape, w3.shape, np.shape(x.slider_pos),
+                                np.shape(x.sigma_r), np.shape(x.psi))
+    qpos = np.empty(shape + (NQ,))
+    qvel = np.empty(shape + (NV,))
+    qpos[..., 0], qpos[..., 1], qpos[..., 2] = x.x_G, x.y_G, R * np.cos(tilt)
+    qpos[..., 3:7] = quat_from_euler(x.psi, tilt, phi)
+    qpos[..., 7] = x.slider_pos
+    qvel[..., 0:3] = R * (w2[..., None] * x2 - w1[..., None] * y2)
+    qvel[..., 3] = cphi * w1 - sphi * w3
+    qvel[..., 4] = w2
+    qvel[..., 5] = sphi * w1 + cphi * w3
+    qvel[..., 6] = x.sigma_r + w1 * R
+    return qpos, qvel
+
+
+def from_mujoco(
+    qpos: Any, qvel: Any, params: Parameters, previous: State | None = None
+) -> State:
+    """The analytic state (10)-(11) of MuJoCo's (qpos, qvel).
+
+    psi and phi are in (-pi, pi], or, when ``previous`` is given, unwrapped to lie within pi of
+    previous.psi / previous.phi (so they accumulate over a simulation). The velocity of G is not
+    used: for an ideal rolling state it follows from (6)-(7); see `rolling_residuals`.
+    """
+    qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
+    psi, tilt, phi = euler_from_rotation(rotation_from_quat(qpos[..., 3:7]))
+    if previous is not None:
+        psi, phi = _unwrap(psi, previous.psi), _unwrap(phi, previous.phi)
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    ox, oy, oz = qvel[..., 3], qvel[..., 4], qvel[..., 5]
+    w1 = cphi * ox + sphi * oz
+    return State(
+        w1=w1,
+        w2=oy,
+        w3=cphi * oz - sphi * ox,
+        sigma_r=qvel[..., 6] - w1 * params.radius,
+        tilt=tilt,
+        slider_pos=qpos[..., 7],
+        psi=psi,
+        phi=phi,
+        x_G=qpos[..., 0],
+        y_G=qpos[..., 1],
+    )
+
+
+def rolling_residuals(qpos: Any, qvel: Any, params: Parameters) -> RollingResiduals:
+    """Slip velocity of the material contact point and height error of G, eq. (2)-(3), (7).
+
+    r_GP = -R z2 with z2 the disc-plane axis of F2 (horizontal x2 = y2 x z0 / |...|).
+    """
+    qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
+    rot = rotation_from_quat(qpos[..., 3:7])
+    y2 = rot[..., :, 1]
+    horiz = np.hypot(y2[..., 0], y2[..., 1])
+    x2 = np.stack([y2[..., 1], -y2[..., 0], np.zeros_like(horiz)], axis=-1) / horiz[..., None]
+    z2 = np.cross(x2, y2)
+    omega = np.einsum("...ij,...j->...i", rot, qvel[..., 3:6])
+    slip = qvel[..., 0:3] + np.cross(omega, -params.radius * z2)
+    return RollingResiduals(slip=slip, height_error=qpos[..., 2] - params.radius * horiz)
+
+
+def contact_point(qpos: Any, params: Parameters) -> tuple[Any, Any]:
+    """Ground contact point P' (12) [m], (x_P', y_P'), of MuJoCo's qpos.
+
+    Uses analytic.equations.contact_point on the mapped state, P' = G + r_GP (12).
+    """
+    qpos = np.asarray(qpos, dtype=float)
+    x = from_mujoco(qpos, np.zeros(qpos.shape[:-1] + (NV,)), params)
+    return analytic_contact_point(x, params)
+
+
+def read_state(data: mujoco.MjData, params: Parameters, previous: State | None = None) -> State:
+    """`from_mujoco` of data.qpos, data.qvel for one sample, with Python floats (fast path)."""
+    R = params.radius
+    qp, qv = data.qpos.tolist(), data.qvel.tolist()
+    w, qx, qy, qz = qp[3:7]
+    n2 = w * w + qx * qx + qy * qy + qz * qz
+    # columns/rows of the rotation matrix that euler_from_rotation needs (normalised quaternion)
+    y2x = 2 * (qx * qy - w * qz) / n2
+    y2y = 1 - 2 * (qx * qx + qz * qz) / n2
+    y2z = 2 * (qy * qz + w * qx) / n2
+    r20, r22 = 2 * (qx * qz - w * qy) / n2, 1 - 2 * (qx * qx + qy * qy) / n2
+    psi, tilt = math.atan2(-y2x, y2y), math.atan2(y2z, math.hypot(y2x, y2y))
+    phi = math.atan2(-r20, r22)
+    if previous is not None:
+        psi = _unwrap_scalar(psi, float(previous.psi))
+        phi = _unwrap_scalar(phi, float(previous.phi))
+    c, s = math.cos(phi), math.sin(phi)
+    ox, oy, oz = qv[3:6]
+    w1 = c * ox + s * oz
+    return State(w1, oy, c * oz - s * ox, qv[6] - w1 * R, tilt, qp[7], psi, phi, qp[0], qp[1])
+
+
+def _unwrap_scalar(angle: float, reference: float) -> float:
+    return reference + (angle - reference + math.pi) % (2 * math.pi) - math.pi
+
+
+def write_state(data: mujoco.MjData, x: State, params: Parameters) -> None:
+    """Set data.qpos, data.qvel to the analytic state ``x`` (one sample), on the constraints.
+
+    Same mapping as `to_mujoco`, with Python floats (fast path). Call mujoco.mj_forward
+    afterwards if derived quantities are needed before stepping.
+    """
+    R = params.radius
+    w1, w2, w3, sr, tilt, r, psi, phi, xg, yg = (float(v) for v in x)
+    sp, cp, st, ct = math.sin(psi), math.cos(psi), math.sin(tilt), math.cos(tilt)
+    sf, cf = math.sin(phi), math.cos(phi)
+    cz, sz = math.cos(psi / 2), math.sin(psi / 2)
+    cx, sx = math.cos(tilt / 2), math.sin(tilt / 2)
+    cy, sy = math.cos(phi / 2), math.sin(phi / 2)
+    data.qpos[:] = (
+        xg, yg, R * ct,
+        cz * cx * cy - sz * sx * sy, cz * sx * cy - sz * cx * sy,
+        cz * cx * sy + sz * sx * cy, sz * cx * cy + cz * sx * sy,
+        r,
+    )
+    data.qvel[:] = (
+        R * (w2 * cp + w1 * sp * ct), R * (w2 * sp - w1 * cp * ct), -R * w1 * st,
+        cf * w1 - sf * w3, w2, sf * w1 + cf * w3,
+        sr + w1 * R,
+    )
