@@ -1,0 +1,129 @@
+"""The paper's closed loop on MuJoCo: the same controller object, the same trajectory type.
+
+Each MuJoCo step reads the state in the paper's terms, projects the contact point P' onto the
+path for (s, eps, theta), applies u = -K y (held over the step) and calls mj_step. Samples are
+taken on the scenario's grid, which must be a whole number of timesteps. A fall, a non-finite
+state or a MuJoCo warning ends the run with a status, its time and the state.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from analytic.controller import PathController
+from analytic.equations import contact_point
+from analytic.errors import InvalidInputError
+from analytic.paths import wrap_angle
+from analytic.scenario import Scenario
+from analytic.state import PathState, State
+from analytic.trajectory import Status, Trajectory
+from unicycle_mj.model import DEFAULT_SETTINGS, MujocoSettings, load_model
+from unicycle_mj.state import read_state, rolling_residuals, write_state
+
+WARNING_NAMES = {int(w): n for n, w in mujoco.mjtWarning.__members__.items() if n != "mjNWARNING"}
+
+
+def steps_per_sample(scenario: Scenario, timestep: float) -> int:
+    """Timesteps per output sample; the sample spacing must be a whole number of them."""
+    n = round(scenario.sample_dt / timestep)
+    if n < 1 or abs(n * timestep - scenario.sample_dt) > 1e-9 * scenario.sample_dt:
+        raise InvalidInputError(
+            f"timestep = {timestep!r} s does not divide the sample spacing {scenario.sample_dt!r} s; "
+            "expected sample_dt / timestep to be a whole number"
+        )
+    return n
+
+
+def _warnings(data: mujoco.MjData) -> dict[str, int]:
+    return {
+        WARNING_NAMES[i]: int(w.number)
+        for i, w in enumerate(data.warning)
+        if i in WARNING_NAMES and w.number > 0
+    }
+
+
+def simulate(
+    scenario: Scenario,
+    controller: PathController | None = None,
+    settings: MujocoSettings = DEFAULT_SETTINGS,
+    mjcf_path: str | Path | None = None,
+    model: mujoco.MjModel | None = None,
+) -> Trajectory:
+    """Run ``scenario`` on MuJoCo and return its `Trajectory` (model ``mujoco``).
+
+    ``controller`` defaults to the paper's design at the scenario's speed and poles; pass
+    ``model`` to reuse a compiled model (it must have been built with the scenario's params).
+    """
+    p, path = scenario.params, scenario.path
+    ctrl = controller or PathController.design(scenario.speed, scenario.poles, p)
+    m = model if model is not None else load_model(p, mjcf_path, settings=settings)
+    d = mujoco.MjData(m)
+    n_sub = steps_per_sample(scenario, m.opt.timestep)
+    n_samples = scenario.n_steps + 1
+
+    x = scenario.initial_state()
+    write_state(d, x, p)
+    mujoco.mj_forward(m, d)
+    rec = np.full((n_samples, len(State._fields) + 3 + 1 + 2 + 1), np.nan)
+    s_hint: float | None = None
+    status = Status()
+    k_done = 0
+    for k in range(n_samples):
+        for j in range(n_sub):
+            x = read_state(d, p, x)
+            xp, yp = contact_point(x, p, math)
+            s_hint, eps = path.project(xp, yp, s_hint)
+            q = PathState(s_hint, eps, float(wrap_angle(x.psi - path.heading(s_hint))))
+            u = ctrl.force(x, q)
+            if j == 0:
+                rec[k, :10] = x
+                rec[k, 10:13] = q
+                rec[k, 13] = u
+                rec[k, 14:16] = xp, yp
+                slip = rolling_residuals(d.qpos, d.qvel, p).slip
+                rec[k, 16] = math.hypot(slip[0], slip[1])
+                k_done = k + 1
+                status = _check(scenario, d, x, q, float(d.time))
+                if not status.ok or k == n_samples - 1:
+                    break
+            d.ctrl[0] = u
+            mujoco.mj_step(m, d)
+        if not status.ok:
+            break
+    rec = rec[:k_done]
+    t = scenario.time_grid()[:k_done]
+    warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
+    return Trajectory(
+        "mujoco",
+        t,
+        State(*rec[:, :10].T),
+        PathState(*rec[:, 10:13].T),
+        rec[:, 13],
+        rec[:, 14:16],
+        status,
+        extras={"slip_speed": rec[:, 16]},
+        warnings=warn,
+    )
+
+
+def _check(scenario: Scenario, d: mujoco.MjData, x: State, q: PathState, t: float) -> Status:
+    """A failure status if the run fell, diverged or MuJoCo warned; else ``ok``."""
+    state = {**x._asdict(), **q._asdict()}
+    if not all(math.isfinite(v) for v in state.values()):
+        return Status("diverged", t, f"non-finite MuJoCo state at t = {t:.4f} s", _finite(state))
+    if abs(x.tilt) >= scenario.tilt_limit:
+        return Status(
+            "fell", t, f"|tilt| reached {scenario.tilt_limit:.3g} rad at t = {t:.4f} s", state
+        )
+    warns = _warnings(d)
+    if warns:
+        return Status("diverged", t, f"MuJoCo warning at t = {t:.4f} s: {warns}", state)
+    return Status()
+
+
+def _finite(state: dict[str, float]) -> dict[str, float | None]:
+    return {k: (v if math.isfinite(v) else None) for k, v in state.items()}
