@@ -179,7 +179,9 @@ def paper_rows(rng: np.random.Generator) -> list[AuditRow]:
     derived_k = d.derived_gains()
     e2 = next(e for e in d.errata() if e.key == "E2")
     for k, pr in printed.gains().items():
-        corr = (lambda e=e2: f"{e.corrected}") if k == "P_tilt" else None
+        corr = (
+            (lambda e=e2: f"{e.corrected}; in full: {e.corrected_expr}") if k == "P_tilt" else None
+        )
         rows.append(_compare("(26)", f"gain {k}", pr, derived_k[k], rng, corr))
     rows.append(table_2_row())
     return rows
@@ -269,6 +271,16 @@ def audit_rows(seed: int = 0) -> list[AuditRow]:
     """All rows: printed vs derived, then code vs derived."""
     rng = np.random.default_rng(seed)
     return paper_rows(rng) + code_rows(rng)
+
+
+NOTES: tuple[str, ...] = (
+    *d.NOTES,
+    "Sec. 4 remark: the closed loop shows sgn tilt = sgn r at 1 m/s and mostly sgn tilt = -sgn r "
+    "at 5 m/s, as printed (tests/test_simulate.py). By (7)-(8) the point mass sits r sin(tilt) "
+    "above G, so sgn tilt = sgn r puts it on the raised end of the axle, above the centre; the "
+    "paper's words 'below the wheel' / 'above the wheel' read the other way round.",
+)
+"""Remarks that are not errata of a formula but matter for reading the paper."""
 
 
 def as_dicts(rows: list[AuditRow]) -> list[dict]:

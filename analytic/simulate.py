@@ -13,16 +13,22 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from analytic.controller import PathController
-from analytic.equations import contact_point, path_frame_rates, state_derivative
+from analytic.equations import (
+    contact_point,
+    contact_point_velocity,
+    path_frame_rates,
+    state_derivative,
+)
 from analytic.paths import Path
 from analytic.scenario import Scenario
-from analytic.state import N_STATE, PathState, State
+from analytic.state import N_PATH, N_STATE, PathState, State
 from analytic.trajectory import Status, Trajectory
 
 RTOL = 1e-10
 ATOL = 1e-11
 # Where 1 - kappa*eps falls below this the path frame (16) is about to become singular.
 PATH_FRAME_MARGIN = 0.05
+_P = N_STATE + N_PATH  # index of x_P' in the ODE state
 
 
 def initial_path_state(x: State, path: Path, scenario: Scenario) -> PathState:
@@ -39,7 +45,7 @@ def wrap_angle(a):
 
 def state_dict(y: np.ndarray) -> dict[str, float]:
     """A failure report: the named state at one instant."""
-    names = State._fields + PathState._fields
+    names = State._fields + PathState._fields + ("x_P", "y_P")
     return {n: float(v) for n, v in zip(names, y, strict=True)}
 
 
@@ -51,20 +57,23 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
     p, path = scenario.params, scenario.path
     ctrl = controller or PathController.design(scenario.speed, scenario.poles, p)
     x0 = scenario.initial_state()
+    # ODE state: (11), then (16), then P' integrated from (14) as an independent route.
     y0 = np.concatenate(
         [
             np.asarray(x0, dtype=float),
             np.asarray(initial_path_state(x0, path, scenario), dtype=float),
+            np.asarray(contact_point(x0, p), dtype=float),
         ]
     )
 
     def rhs(_t: float, y: np.ndarray) -> np.ndarray:
-        x, q = State(*y[:N_STATE]), PathState(*y[N_STATE:])
+        x, q = State(*y[:N_STATE]), PathState(*y[N_STATE:_P])
         u = ctrl.force(x, q)
         return np.array(
             (
                 *state_derivative(x, u, p, math),
                 *path_frame_rates(x, q, float(path.curvature(q.s)), p, math),
+                *contact_point_velocity(x, p, math),
             )
         )
 
@@ -75,6 +84,12 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
         return 1.0 - float(path.curvature(y[N_STATE])) * y[N_STATE + 1] - PATH_FRAME_MARGIN
 
     fell.terminal = left_path.terminal = True  # type: ignore[attr-defined]
+    for event, kind in ((fell, "fell"), (left_path, "left_path")):
+        if event(0.0, y0) <= 0:  # events only see sign changes: a bad start is caught here
+            st = Status(
+                kind, 0.0, f"the initial state is already past the {kind} limit", state_dict(y0)
+            )
+            return _trajectory(np.zeros(1), y0[:, None], ctrl, scenario, st)
     grid = scenario.time_grid()
     t_end = float(grid[-1])
     sol = solve_ivp(
@@ -113,7 +128,17 @@ def _trajectory(
     t: np.ndarray, y: np.ndarray, ctrl: PathController, scenario: Scenario, status: Status
 ) -> Trajectory:
     x = State(*y[:N_STATE])
-    q = PathState(*y[N_STATE:])
+    q = PathState(*y[N_STATE:_P])
     u = np.asarray(ctrl.force(x, q), dtype=float) * np.ones_like(t)
     xp, yp = contact_point(x, scenario.params)
-    return Trajectory("analytic", t, x, q, u, np.column_stack([xp, yp]), status)
+    # P' by (12) from the integrated G is the trajectory's; the integral of (14) is kept to check it.
+    return Trajectory(
+        "analytic",
+        t,
+        x,
+        q,
+        u,
+        np.column_stack([xp, yp]),
+        status,
+        extras={"contact_point_14_x": y[_P], "contact_point_14_y": y[_P + 1]},
+    )

@@ -9,7 +9,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from analytic.errors import InvalidInputError, UnicycleError
 
@@ -183,6 +183,7 @@ def cmd_audit(a: argparse.Namespace) -> int:
         if r["verdict"] == "erratum":
             lines.append(f"{'':8} printed:   {r['printed']}")
             lines.append(f"{'':8} corrected: {r['corrected']}")
+    lines += [f"note: {n}" for n in report["notes"]]
     lines.append(
         f"audit {'passed' if report['passed'] else 'FAILED'}: "
         f"{sum(r['verdict'] == 'erratum' for r in rows)} errata reported, none used"
@@ -192,13 +193,79 @@ def cmd_audit(a: argparse.Namespace) -> int:
     return 0 if report["passed"] else 1
 
 
+def cmd_compare(a: argparse.Namespace) -> int:
+    from analytic.presets import PRESETS
+    from unicycle_mj.driver import run_pair
+
+    settings = mujoco_settings_from_args(a)
+    custom = any(getattr(a, k) is not None for k in ("speed", "offset", "length"))
+    if a.preset or custom:
+        scenarios = [scenario_from_args(a)]
+    else:
+        scenarios = [
+            scenario_from_args(argparse.Namespace(**{**vars(a), "preset": n})) for n in PRESETS
+        ]
+    if a.mjcf is not None:
+        from unicycle_mj.model import read_spec
+
+        read_spec(a.mjcf)  # a bad model file fails before anything runs
+    runs = [run_pair(sc, settings, a.mjcf) for sc in scenarios]
+    report = {"runs": [r.report() for r in runs]}
+    say(a, "\n\n".join(format_run(r) for r in runs))
+    emit_json(report, a.json)
+    if a.out or a.spawn or a.connect or a.serve:
+        from unicycle_mj.rerun_log import log_runs
+
+        log_runs(runs, a.out, spawn=a.spawn, connect_url=a.connect, serve=a.serve, host=a.host)
+        if a.out:
+            say(a, f"recording written to {a.out}")
+    if a.screenshot:
+        from unicycle_mj.rerun_log import screenshot
+
+        if not a.out:
+            raise InvalidInputError("--screenshot needs a recording: give --out FILE.rrd")
+        screenshot(a.out, a.screenshot)
+        say(a, f"screenshot written to {a.screenshot}")
+    return 0
+
+
+def format_run(run) -> str:
+    """One paired run as a table of deviations (MuJoCo minus analytic)."""
+    from unicycle_mj.compare import UNITS
+
+    sa, sm = run.analytic.summary(), run.mujoco.summary()
+    head = (
+        f"{run.scenario.name}: v = {run.scenario.speed:g} m/s, "
+        f"analytic {status_text(run.analytic)}, mujoco {status_text(run.mujoco)}, "
+        f"u_max {fmt(sa['u_max'])} / {fmt(sm['u_max'])} N, "
+        f"compared over {run.deviation.t_end:.2f} s"
+    )
+    rows = [f"  {'signal':<14} {'max |d|':>11} {'rms':>11} {'final':>11}  unit"]
+    for k, v in run.deviation.signals.items():
+        rows.append(f"  {k:<14} {v.max_abs:>11.3e} {v.rms:>11.3e} {v.final:>11.3e}  {UNITS[k]}")
+    rows += [f"  mujoco warning: {w}" for w in run.mujoco.warnings]
+    return "\n".join([head, *rows])
+
+
+def status_text(tr) -> str:
+    st = tr.status
+    return st.kind if st.ok else f"{st.kind} at t = {st.time:.3f} s"
+
+
 def fmt(v: float | None) -> str:
     return "null" if v is None else f"{v:.4g}"
 
 
 # ----------------------------------------------------------------------------- parser
+class Parser(argparse.ArgumentParser):
+    """argparse with usage errors on one line (exit 2), like every other error here."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="unicycle-mj", description=__doc__.splitlines()[0])
+    ap = Parser(prog="unicycle-mj", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("gains", help="pole-placement gains (26) at a speed")
@@ -228,6 +295,23 @@ def build_parser() -> argparse.ArgumentParser:
     add_json(p)
     p.set_defaults(func=cmd_audit)
 
+    p = sub.add_parser("compare", help="the main job: paired runs on both models, to Rerun")
+    add_scenario_args(p)
+    p.add_argument("--dt", type=_float, help="MuJoCo timestep [s] (must divide 0.01 s)")
+    p.add_argument("--mjcf", help="another MJCF model with the bodies wheel, slider and actuator u")
+    p.add_argument(
+        "--out",
+        default="unicycle-compare.rrd",
+        help="Rerun recording to write (default: unicycle-compare.rrd; overwritten)",
+    )
+    p.add_argument("--spawn", action="store_true", help="start a Rerun viewer")
+    p.add_argument("--connect", metavar="URL", help="stream to a running viewer (gRPC URL)")
+    p.add_argument("--serve", action="store_true", help="serve the recording over gRPC")
+    p.add_argument("--host", default="127.0.0.1", help="address --serve binds (default 127.0.0.1)")
+    p.add_argument("--screenshot", metavar="FILE.png", help="headless viewer screenshot")
+    add_json(p)
+    p.set_defaults(func=cmd_compare)
+
     for name, register in EXTRA_COMMANDS:
         register(sub.add_parser(name))
     return ap
@@ -236,9 +320,24 @@ def build_parser() -> argparse.ArgumentParser:
 EXTRA_COMMANDS: list[tuple[str, Callable[[argparse.ArgumentParser], None]]] = []
 
 
+def join_option_values(argv: Sequence[str]) -> list[str]:
+    """'--poles -8,-8,...' -> '--poles=-8,-8,...': argparse reads a leading '-' as an option."""
+    out: list[str] = []
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        if args[i] in ("--poles", "--speeds", "--offsets", "--lengths") and i + 1 < len(args):
+            out.append(f"{args[i]}={args[i + 1]}")
+            i += 2
+        else:
+            out.append(args[i])
+            i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = build_parser()
-    a = ap.parse_args(argv)
+    a = ap.parse_args(join_option_values(sys.argv[1:] if argv is None else argv))
     try:
         return a.func(a)
     except UnicycleError as e:
