@@ -1,0 +1,51 @@
+"""`unicycle-mj audit` (issue 2 point 7, issue 3 point 3)."""
+
+import json
+
+import pytest
+
+from unicycle_mj.audit import run_audit
+from unicycle_mj.cli import main
+
+
+@pytest.fixture(scope="module")
+def report():
+    return run_audit()
+
+
+def test_audit_passes_and_reports_the_errata(report):
+    assert report["passed"]
+    errata = {
+        r["equation"] + " " + r["name"] for r in report["equations"] if r["verdict"] == "erratum"
+    }
+    assert errata == {"(11) dynamics: order of the time derivative", "(26) gain P_tilt"}
+    p_tilt = next(r for r in report["equations"] if r["name"] == "gain P_tilt")
+    assert p_tilt["worst_residual"] > 0.1  # the printed P_tilt is far off, not a rounding issue
+    assert "3m + 2m0" in p_tilt["corrected"]
+
+
+def test_every_printed_equation_has_a_row(report):
+    eqs = {r["equation"] for r in report["equations"]}
+    assert {"(11)", "(14)", "(15)", "(16)", "(18)", "(20)", "(21)", "(26)", "Table 2"} <= eqs
+
+
+def test_correct_rows_have_small_residuals(report):
+    for r in report["equations"]:
+        if r["verdict"] == "correct" and r["equation"] != "Table 2":
+            assert r["worst_residual"] < 1e-6, r
+
+
+def test_code_and_mujoco_rows_all_correct(report):
+    kinds = {r["kind"] for r in report["equations"]}
+    assert kinds == {"paper", "code", "mujoco"}
+    assert all(r["verdict"] == "correct" for r in report["equations"] if r["kind"] != "paper")
+
+
+def test_audit_cli_json(tmp_path, capsys):
+    out = tmp_path / "audit.json"
+    assert main(["audit", "--json", str(out)]) == 0
+    rep = json.loads(out.read_text())
+    assert rep["passed"] and all(
+        {"equation", "name", "worst_residual", "verdict"} <= r.keys() for r in rep["equations"]
+    )
+    assert "audit passed" in capsys.readouterr().out
