@@ -17,7 +17,6 @@ import numpy as np
 from analytic.controller import PathController
 from analytic.equations import contact_point
 from analytic.errors import InvalidInputError
-from analytic.paths import wrap_angle
 from analytic.scenario import Scenario
 from analytic.state import PathState, State
 from analytic.trajectory import Status, Trajectory
@@ -39,11 +38,8 @@ def steps_per_sample(scenario: Scenario, timestep: float) -> int:
 
 
 def _warnings(data: mujoco.MjData) -> dict[str, int]:
-    return {
-        WARNING_NAMES[i]: int(w.number)
-        for i, w in enumerate(data.warning)
-        if i in WARNING_NAMES and w.number > 0
-    }
+    """MuJoCo's warning counters that are non-zero, by name."""
+    return {WARNING_NAMES[i]: int(c) for i, c in enumerate(data.warning.number) if c > 0}
 
 
 def simulate(
@@ -68,7 +64,11 @@ def simulate(
     x = scenario.initial_state()
     write_state(d, x, p)
     mujoco.mj_forward(m, d)
-    rec = np.full((n_samples, len(State._fields) + 3 + 1 + 2 + 1), np.nan)
+    n_x, n_q = len(State._fields), len(PathState._fields)
+    rec = np.full((n_samples, n_x + n_q + 3), np.nan)
+    qpos = np.full((n_samples, m.nq), np.nan)
+    qvel = np.full((n_samples, m.nv), np.nan)
+    project, heading, force = path.project, path.heading, ctrl.force
     s_hint: float | None = None
     status = Status()
     k_done = 0
@@ -76,16 +76,12 @@ def simulate(
         for j in range(n_sub):
             x = read_state(d, p, x)
             xp, yp = contact_point(x, p, math)
-            s_hint, eps = path.project(xp, yp, s_hint)
-            q = PathState(s_hint, eps, float(wrap_angle(x.psi - path.heading(s_hint))))
-            u = ctrl.force(x, q)
+            s_hint, eps = project(xp, yp, s_hint)
+            q = PathState(s_hint, eps, _wrap(x.psi - heading(s_hint)))
+            u = force(x, q)
             if j == 0:
-                rec[k, :10] = x
-                rec[k, 10:13] = q
-                rec[k, 13] = u
-                rec[k, 14:16] = xp, yp
-                slip = rolling_residuals(d.qpos, d.qvel, p).slip
-                rec[k, 16] = math.hypot(slip[0], slip[1])
+                rec[k] = (*x, *q, u, xp, yp)
+                qpos[k], qvel[k] = d.qpos, d.qvel
                 k_done = k + 1
                 status = _check(scenario, d, x, q, float(d.time))
                 if not status.ok or k == n_samples - 1:
@@ -94,20 +90,26 @@ def simulate(
             mujoco.mj_step(m, d)
         if not status.ok:
             break
-    rec = rec[:k_done]
+    rec, qpos, qvel = rec[:k_done], qpos[:k_done], qvel[:k_done]
+    slip = rolling_residuals(qpos, qvel, p).slip
     t = scenario.time_grid()[:k_done]
     warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
     return Trajectory(
         "mujoco",
         t,
-        State(*rec[:, :10].T),
-        PathState(*rec[:, 10:13].T),
-        rec[:, 13],
-        rec[:, 14:16],
+        State(*rec[:, :n_x].T),
+        PathState(*rec[:, n_x : n_x + n_q].T),
+        rec[:, n_x + n_q],
+        rec[:, n_x + n_q + 1 :],
         status,
-        extras={"slip_speed": rec[:, 16]},
+        extras={"slip_speed": np.hypot(slip[:, 0], slip[:, 1])},
         warnings=warn,
     )
+
+
+def _wrap(a: float) -> float:
+    """Angle wrapped to (-pi, pi] [rad] (scalar fast path of `analytic.paths.wrap_angle`)."""
+    return a if -math.pi < a <= math.pi else -((math.pi - a) % (2 * math.pi) - math.pi)
 
 
 def _check(scenario: Scenario, d: mujoco.MjData, x: State, q: PathState, t: float) -> Status:
@@ -119,9 +121,8 @@ def _check(scenario: Scenario, d: mujoco.MjData, x: State, q: PathState, t: floa
         return Status(
             "fell", t, f"|tilt| reached {scenario.tilt_limit:.3g} rad at t = {t:.4f} s", state
         )
-    warns = _warnings(d)
-    if warns:
-        return Status("diverged", t, f"MuJoCo warning at t = {t:.4f} s: {warns}", state)
+    if d.warning.number.any():
+        return Status("diverged", t, f"MuJoCo warning at t = {t:.4f} s: {_warnings(d)}", state)
     return Status()
 
 
