@@ -1,0 +1,137 @@
+"""The fidelity study (issue 3, point 4), quick mode: measured bounds that could fail.
+
+The numbers quoted are from the quick study (2 s straight rolling, 1 s wobble, defaults: rk4,
+dt 1e-3, solref 2 dt, noslip 10, elliptic, condim 3, ellipsoid), measured with
+
+    .venv/bin/python -c "from unicycle_mj.fidelity import *; print(format_table(fidelity_study(True)))"
+
+on mujoco 4.0.1; the bounds leave about a factor 3 of headroom.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from analytic.equations import energy, pseudo_accelerations
+from analytic.params import TABLE_1
+from tests.conftest import random_state
+from unicycle_mj.fidelity import (
+    analytic_wobble,
+    fidelity_study,
+    format_table,
+    locked_slider_force,
+    slider_model,
+    sweep,
+)
+from unicycle_mj.model import DEFAULT_SETTINGS
+from unicycle_mj.report import dumps
+
+
+@pytest.fixture(scope="module")
+def report() -> dict:
+    return fidelity_study(quick=True)
+
+
+def _row(report: dict, label: str) -> dict:
+    return next(r for r in report["rows"] if r["label"] == label)
+
+
+def test_quick_study_is_quick_and_complete(report: dict) -> None:
+    assert report["mode"] == "quick"
+    assert report["runtime_s"] < 20.0  # measured 0.4 s
+    assert [r["label"] for r in report["rows"]] == [label for _, label, _, _ in sweep(True)]
+    for r in report["rows"]:
+        assert r["straight_1"]["status"] == r["straight_5"]["status"] == "ok", r["label"]
+        assert r["wobble"]["status"] == "ok", r["label"]
+    assert _row(report, "defaults")["settings"]["integrator"] == DEFAULT_SETTINGS.integrator
+
+
+def test_straight_rolling_slip_at_defaults(report: dict) -> None:
+    s5 = _row(report, "defaults")["straight_5"]
+    # measured: 3.6e-5 m/s while the contact sinks in (first ms), 3.8e-6 m/s after
+    assert s5["slip_max"] < 1e-4
+    assert s5["slip_max_settled"] < 1e-5
+    # the settled slip is geometric: the disc rolls on the radius R - sink/2 (MuJoCo puts the
+    # contact mid-penetration), so the material point at R slips at w2 * sink / 2
+    geometric = 5.0 / TABLE_1.radius * s5["sink"] / 2
+    assert s5["slip_max_settled"] == pytest.approx(geometric, rel=0.05)
+    # measured drift of P' from v t after 2 s: 2.0e-6 m
+    assert s5["drift"] < 1e-5
+
+
+def test_straight_rolling_keeps_energy_and_stays_upright(report: dict) -> None:
+    for case in ("straight_1", "straight_5"):
+        s = _row(report, "defaults")[case]
+        # after settling, no rolling resistance at condim 3 (measured |dE|/T0 ~ 1e-14)
+        assert abs(s["energy_loss_settled_rel"]) < 1e-9, case
+        assert abs(s["speed_loss_settled"]) < 1e-9, case
+        # all of the loss is the contact sinking in: (m + m0) g sink out of T0 (measured 6.7e-5 J)
+        sink_energy = (TABLE_1.disc_mass + TABLE_1.point_mass) * TABLE_1.gravity * s["sink"]
+        assert s["energy_loss"] == pytest.approx(sink_energy, rel=0.1), case
+    # 1 m/s is below v_crit = 1.213 m/s, yet an exactly upright start has nothing to grow from
+    assert _row(report, "defaults")["straight_1"]["max_tilt"] < 1e-9
+
+
+def test_wobble_at_defaults_tracks_the_analytic_model(report: dict) -> None:
+    w = _row(report, "defaults")["wobble"]
+    # measured over 1 s: tilt 3.0e-6 rad (amplitude 0.020 rad), yaw 3.8e-6 rad, P' 1.05e-6 m
+    assert w["tilt_amp"] == pytest.approx(0.0203, rel=0.01)
+    assert w["tilt_err"] < 1e-5
+    assert w["yaw_err"] < 1.2e-5
+    assert w["contact_err"] < 4e-6
+
+
+def test_rk4_beats_implicitfast(report: dict) -> None:
+    ratio = (
+        _row(report, "implicitfast")["wobble"]["tilt_err"]
+        / _row(report, "defaults")["wobble"]["tilt_err"]
+    )
+    assert ratio > 30  # measured 137
+
+
+def test_cylinder_and_torsional_friction_are_worse(report: dict) -> None:
+    base = _row(report, "defaults")["wobble"]
+    cyl = _row(report, "cylinder")["wobble"]
+    torsion = _row(report, "4")["wobble"]
+    assert cyl["tilt_err"] > 100 * base["tilt_err"]  # measured 750 x
+    assert cyl["contact_err"] > 100 * base["contact_err"]  # measured 2200 x
+    assert torsion["yaw_err"] > 1000 * base["yaw_err"]  # measured 1.1e4 x: condim 4 resists yaw
+
+
+def test_supports_and_table(report: dict) -> None:
+    assert set(report["supports"]) == {"integrator", "condim", "contact_shape"}
+    assert all(v["supported"] for v in report["supports"].values())
+    assert report["supports"]["integrator"]["best_value"] == "rk4"
+    text = format_table(report)
+    for r in report["rows"]:
+        assert r["label"] in text
+    assert json.loads(dumps(report))["rows"][0]["label"] == "defaults"
+
+
+def test_locked_slider_force_freezes_r() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x = random_state(rng)
+        u = locked_slider_force(x)
+        dw1, _, _, dsr = pseudo_accelerations(x, u, TABLE_1, math)
+        assert abs(dsr + TABLE_1.radius * dw1) < 1e-9 * (1 + abs(u) / TABLE_1.point_mass)
+
+
+def test_analytic_wobble_conserves_energy_and_keeps_r() -> None:
+    x = analytic_wobble(1.0)(np.linspace(0.0, 1.0, 101))
+    e = energy(x, TABLE_1)
+    assert np.ptp(e) < 1e-8  # measured 2.5e-11 J over 3 s
+    assert np.abs(x.slider_pos).max() < 1e-12
+    r_dot = x.sigma_r + TABLE_1.radius * x.w1
+    assert np.abs(r_dot).max() < 1e-10
+
+
+def test_locked_models() -> None:
+    weld = slider_model(DEFAULT_SETTINGS, lock="weld")
+    assert (weld.nq, weld.nv, weld.nu) == (7, 6, 0)
+    eq = slider_model(DEFAULT_SETTINGS, lock="equality")
+    assert (eq.nq, eq.nv, eq.nu, eq.neq) == (8, 7, 1, 1)

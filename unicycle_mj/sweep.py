@@ -1,0 +1,145 @@
+"""Sweeps: many paired comparisons over a grid of lane changes, in parallel processes.
+
+The executor is pluggable through `concurrent.futures.Executor`: the default is a local
+process pool, and any other executor with the same interface (Dask distributed's
+``Client.get_executor()``, for one) runs the same sweep. Each task returns only its small
+report (plain data), so results cross process or network boundaries cheaply.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+
+import numpy as np
+
+from analytic.errors import InvalidInputError
+from analytic.gains import PAPER_POLES
+from analytic.presets import scenario_from_options
+from analytic.scenario import Scenario
+from unicycle_mj.model import DEFAULT_SETTINGS, MujocoSettings
+
+
+def parse_range(text: str, name: str) -> list[float]:
+    """'A:B:N' -> N values from A to B inclusive; 'A' or 'A,B,C' -> those values."""
+    try:
+        if ":" in text:
+            a, b, n = text.split(":")
+            count = int(n)
+            if count < 1:
+                raise ValueError
+            return [float(v) for v in np.linspace(float(a), float(b), count)]
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InvalidInputError(
+            f"--{name} {text!r} is invalid; expected A:B:N (N >= 1 values from A to B) or a "
+            "comma-separated list of numbers"
+        ) from None
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One lane change of the sweep (SI units: m/s, m, m)."""
+
+    speed: float
+    offset: float
+    length: float
+    lead_in: float | None = None
+
+    def scenario(self, poles: Sequence[complex]) -> Scenario:
+        return scenario_from_options(
+            speed=self.speed,
+            offset=self.offset,
+            length=self.length,
+            lead_in=self.lead_in,
+            poles=poles,
+        )
+
+
+def grid(
+    speeds: Iterable[float],
+    offsets: Iterable[float],
+    lengths: Iterable[float],
+    lead_in: float | None = None,
+) -> list[GridPoint]:
+    """The full factorial grid; every point is validated now, before any worker starts."""
+    points = [
+        GridPoint(v, y, lc, lead_in) for v, y, lc in itertools.product(speeds, offsets, lengths)
+    ]
+    for pt in points:
+        pt.scenario(PAPER_POLES)
+    return points
+
+
+def run_point(point: GridPoint, poles: Sequence[complex], settings: MujocoSettings) -> dict:
+    """One paired comparison (runs in a worker): the run's JSON report plus its grid point."""
+    from unicycle_mj.driver import run_pair
+
+    rep = run_pair(point.scenario(poles), settings).report()
+    return {"point": {"speed": point.speed, "offset": point.offset, "length": point.length}, **rep}
+
+
+def outcome(report: dict) -> str:
+    """``ok``, ``analytic_failed``, ``mujoco_failed`` or ``both_failed``."""
+    a, m = report["analytic"]["status"] == "ok", report["mujoco"]["status"] == "ok"
+    return {
+        (True, True): "ok",
+        (False, True): "analytic_failed",
+        (True, False): "mujoco_failed",
+        (False, False): "both_failed",
+    }[(a, m)]
+
+
+def run_sweep(
+    points: Sequence[GridPoint],
+    poles: Sequence[complex] = PAPER_POLES,
+    settings: MujocoSettings = DEFAULT_SETTINGS,
+    jobs: int = 1,
+    executor: Executor | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict]:
+    """Run every grid point; results in grid order. ``progress(done, total)`` after each.
+
+    With ``executor`` given it is used as is (and not shut down); otherwise ``jobs`` > 1 starts
+    a local process pool and ``jobs`` = 1 runs in this process.
+    """
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise InvalidInputError(f"jobs = {jobs!r} is invalid; expected a whole number >= 1")
+    poles = tuple(poles)
+    results: list[dict | None] = [None] * len(points)
+    if executor is None and jobs == 1:
+        for i, pt in enumerate(points):
+            results[i] = run_point(pt, poles, settings)
+            if progress:
+                progress(i + 1, len(points))
+        return results  # type: ignore[return-value]
+    own = executor is None
+    ex = executor or ProcessPoolExecutor(max_workers=jobs)
+    try:
+        futures = {ex.submit(run_point, pt, poles, settings): i for i, pt in enumerate(points)}
+        for done, fut in enumerate(as_completed(futures), start=1):
+            results[futures[fut]] = fut.result()
+            if progress:
+                progress(done, len(points))
+    finally:
+        if own:
+            ex.shutdown()
+    return results  # type: ignore[return-value]
+
+
+def summarize(results: Sequence[dict]) -> dict:
+    """Counts of each outcome and the worst deviations over the grid's ok points."""
+    counts: dict[str, int] = {}
+    for r in results:
+        counts[outcome(r)] = counts.get(outcome(r), 0) + 1
+    ok = [r for r in results if outcome(r) == "ok"]
+    worst = {}
+    for sig in ("lateral_error", "heading_error", "tilt", "slider_pos", "force", "contact_point"):
+        vals = [
+            r["deviation"][sig]["max_abs"] for r in ok if r["deviation"][sig]["max_abs"] is not None
+        ]
+        worst[sig] = max(vals) if vals else math.nan
+    return {"outcomes": counts, "worst_max_abs": worst, "n_points": len(results)}
