@@ -252,6 +252,15 @@ def status_text(tr) -> str:
     return st.kind if st.ok else f"{st.kind} at t = {st.time:.3f} s"
 
 
+def cmd_fidelity(a: argparse.Namespace) -> int:
+    from unicycle_mj.fidelity import fidelity_study, format_table
+
+    report = fidelity_study(quick=a.quick)
+    say(a, format_table(report))
+    emit_json(report, a.json)
+    return 0
+
+
 def fmt(v: float | None) -> str:
     return "null" if v is None else f"{v:.4g}"
 
@@ -311,6 +320,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshot", metavar="FILE.png", help="headless viewer screenshot")
     add_json(p)
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("fidelity", help="MuJoCo settings against the ideal rolling model")
+    p.add_argument("--quick", action="store_true", help="a few cases, short runs (seconds)")
+    add_json(p)
+    p.set_defaults(func=cmd_fidelity)
 
     for name, register in EXTRA_COMMANDS:
         register(sub.add_parser(name))
