@@ -182,6 +182,14 @@ class Path(ABC):
         s, eps = self.project(x, y, s_hint)
         return PathState(s, eps, self.heading_error(psi, s))
 
+    def locate(self, x: float, y: float, psi: float, s_hint: float | None = None) -> PathState:
+        """`path_state` for one point: the fast path of control loops (no input validation).
+
+        (x, y) [m] is the contact point, ``psi`` the yaw [rad], ``s_hint`` the previous s [m].
+        """
+        s, eps = self._project_scalar(x, y, s_hint)
+        return PathState(s, eps, wrap_angle(psi - self._frame_scalar(s)[2]))
+
     # -- the projection machinery -------------------------------------------------------------
 
     def _project_scalar(self, px: float, py: float, hint: float | None) -> tuple[float, float]:

@@ -225,3 +225,18 @@ def test_max_offset_is_the_feasibility_limit() -> None:
     assert path.point(path.total_length)[1] == pytest.approx(limit, abs=1e-9)
     with pytest.raises(InvalidInputError, match="too large"):
         LaneChange(limit * (1 + 1e-9), 10.0)
+
+
+@pytest.mark.parametrize("path", [LaneChange(1.0, 10.0), Circle(2.0), StraightLine(0.3)])
+def test_locate_is_path_state_for_one_point(path):
+    rng = np.random.default_rng(5)
+    s_prev = 0.5
+    for s in np.linspace(0.5, 9.0, 40):
+        x, y = path.point(s)
+        nx, ny = path.normal(s)
+        e = rng.uniform(-0.2, 0.2)
+        psi = rng.uniform(-4, 4)
+        fast = path.locate(x + e * nx, y + e * ny, psi, s_prev)
+        ref = path.path_state(x + e * nx, y + e * ny, psi, s_prev)
+        assert np.allclose(fast, ref, rtol=0, atol=1e-12)
+        s_prev = fast.s

@@ -68,7 +68,7 @@ def simulate(
     rec = np.full((n_samples, n_x + n_q + 3), np.nan)
     qpos = np.full((n_samples, m.nq), np.nan)
     qvel = np.full((n_samples, m.nv), np.nan)
-    project, heading, force = path.project, path.heading, ctrl.force
+    locate, force = path.locate, ctrl.force
     s_hint: float | None = None
     status = Status()
     k_done = 0
@@ -76,8 +76,8 @@ def simulate(
         for j in range(n_sub):
             x = read_state(d, p, x)
             xp, yp = contact_point(x, p, math)
-            s_hint, eps = project(xp, yp, s_hint)
-            q = PathState(s_hint, eps, _wrap(x.psi - heading(s_hint)))
+            q = locate(xp, yp, x.psi, s_hint)
+            s_hint = q.s
             u = force(x, q)
             if j == 0:
                 rec[k] = (*x, *q, u, xp, yp)
@@ -105,11 +105,6 @@ def simulate(
         extras={"slip_speed": np.hypot(slip[:, 0], slip[:, 1])},
         warnings=warn,
     )
-
-
-def _wrap(a: float) -> float:
-    """Angle wrapped to (-pi, pi] [rad] (scalar fast path of `analytic.paths.wrap_angle`)."""
-    return a if -math.pi < a <= math.pi else -((math.pi - a) % (2 * math.pi) - math.pi)
 
 
 def _check(scenario: Scenario, d: mujoco.MjData, x: State, q: PathState, t: float) -> Status:

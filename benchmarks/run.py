@@ -1,0 +1,138 @@
+"""Benchmarks of unicycle-mj, as ratios measured side by side in one run (medians).
+
+    python benchmarks/run.py [--json FILE|-] [--repeats N]
+
+Absolute times on shared machines mean little; each ratio below is the median over repeats of
+two measurements taken back to back. Targets (issue 6): driver_vs_raw >= 0.8,
+analytic_vs_mujoco <= 0.5, logging_vs_sim <= 0.1, sweep_speedup >= 1.7 on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import mujoco
+
+from analytic.controller import PathController
+from analytic.presets import preset
+from analytic.simulate import simulate as simulate_analytic
+from analytic.state import State
+from unicycle_mj.driver import run_pair
+from unicycle_mj.model import DEFAULT_SETTINGS, load_model
+from unicycle_mj.simulate import simulate as simulate_mujoco
+from unicycle_mj.state import write_state
+from unicycle_mj.sweep import grid, run_sweep
+
+PRESET = "paper-fast"
+
+
+def timed(fn: Callable[[], object]) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def raw_step_rate(n: int = 20000) -> float:
+    """mj_step calls per second of the default model in C (nstep), the driver's options."""
+    sc = preset(PRESET)
+    m = load_model(sc.params, settings=DEFAULT_SETTINGS)
+    d = mujoco.MjData(m)
+    write_state(d, State(w2=sc.speed / sc.params.radius), sc.params)
+    mujoco.mj_forward(m, d)
+    return n / timed(lambda: mujoco.mj_step(m, d, nstep=n))
+
+
+def driver_step_rate() -> float:
+    sc = preset(PRESET)
+    m = load_model(sc.params, settings=DEFAULT_SETTINGS)
+    ctrl = PathController.design(sc.speed, sc.poles, sc.params)
+    n_steps = sc.n_steps * round(sc.sample_dt / m.opt.timestep)
+    return n_steps / timed(lambda: simulate_mujoco(sc, ctrl, model=m))
+
+
+def logging_time(run, path: Path) -> float:
+    from unicycle_mj.rerun_log import log_runs
+
+    return timed(lambda: log_runs([run], str(path)))
+
+
+def command_time(argv: list[str], cwd: str) -> float:
+    t = time.perf_counter()
+    subprocess.run(argv, check=True, capture_output=True, cwd=cwd)
+    return time.perf_counter() - t
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", metavar="FILE|-")
+    ap.add_argument("--repeats", type=int, default=5)
+    a = ap.parse_args()
+    n = a.repeats
+    out: dict[str, float] = {}
+    timing: dict[str, float] = {}
+
+    raw, drv = [], []
+    for _ in range(n):
+        raw.append(raw_step_rate())
+        drv.append(driver_step_rate())
+    out["raw_steps_per_s"] = statistics.median(raw)
+    out["driver_vs_raw"] = statistics.median(d / r for d, r in zip(drv, raw, strict=True))
+
+    sc = preset(PRESET)
+    ctrl = PathController.design(sc.speed, sc.poles, sc.params)
+    m = load_model(sc.params)
+    ratios = []
+    for _ in range(n):
+        ta = timed(lambda: simulate_analytic(sc, ctrl))
+        tm = timed(lambda: simulate_mujoco(sc, ctrl, model=m))
+        ratios.append(ta / tm)
+    out["analytic_vs_mujoco"] = statistics.median(ratios)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        ratios = []
+        for _ in range(n):
+            t_sim = timed(lambda: run_pair(sc))
+            run = run_pair(sc)
+            ratios.append(logging_time(run, Path(tmp) / "bench.rrd") / t_sim)
+        out["logging_vs_sim"] = statistics.median(ratios)
+
+        exe = str(Path(sys.executable).with_name("unicycle-mj"))
+        out["compare_s"] = statistics.median(
+            command_time([exe, "compare", "--out", "c.rrd"], tmp) for _ in range(3)
+        )
+        base = [command_time([sys.executable, "-c", "pass"], tmp) for _ in range(n)]
+        imp = [
+            command_time([sys.executable, "-c", "import unicycle_mj.cli"], tmp) for _ in range(n)
+        ]
+        out["import_s"] = statistics.median(i - b for i, b in zip(imp, base, strict=True))
+
+    points = grid([1.0, 2.0, 4.0, 5.0], [1.0], [10.0, 14.0])
+    speedups = []
+    for _ in range(max(1, n // 2)):
+        t1 = timed(lambda: run_sweep(points, jobs=1))
+        t2 = timed(lambda: run_sweep(points, jobs=2))
+        speedups.append(t1 / t2)
+    out["sweep_speedup"] = statistics.median(speedups)
+
+    report = {**out, "timing": timing, "repeats": n, "preset": PRESET}
+    for k, v in out.items():
+        print(f"{k:<20} {v:.4g}", file=sys.stderr if a.json == "-" else sys.stdout)
+    if a.json:
+        text = json.dumps(report, indent=2)
+        if a.json == "-":
+            print(text)
+        else:
+            Path(a.json).write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
