@@ -15,6 +15,7 @@ from scipy.optimize import brentq
 
 from analytic.errors import InvalidInputError
 from analytic.gains import PAPER_POLES
+from analytic.params import TABLE_1, Parameters
 from analytic.paths import LaneChange
 from analytic.scenario import Scenario
 
@@ -57,6 +58,7 @@ def scenario_from_options(
     lead_in: float | None = None,
     poles: Sequence[complex] | None = None,
     duration: float | None = None,
+    params: Parameters | None = None,
 ) -> Scenario:
     """A preset with overrides, or a lane change from speed, offset and length (all SI)."""
     base = PRESETS.get(preset) if preset is not None else None
@@ -77,13 +79,15 @@ def scenario_from_options(
         length=length if length is not None else base.length,
         lead_in=lead_in if lead_in is not None else DEFAULT_LEAD_IN,
     )
-    name = preset if preset and (speed, offset, length, lead_in, poles) == (None,) * 5 else "custom"
+    overrides = (speed, offset, length, lead_in, poles)
+    plain = overrides == (None,) * 5 and params in (None, TABLE_1)
     return Scenario(
         path=path,
         speed=v,
         poles=tuple(poles) if poles is not None else PAPER_POLES,
+        params=params if params is not None else TABLE_1,
         duration=duration,
-        name=name,
+        name=preset if preset and plain else "custom",
     )
 
 

@@ -92,16 +92,19 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
             return _trajectory(np.zeros(1), y0[:, None], ctrl, scenario, st)
     grid = scenario.time_grid()
     t_end = float(grid[-1])
-    sol = solve_ivp(
-        rhs,
-        (0.0, t_end),
-        y0,
-        method="DOP853",
-        t_eval=grid,
-        rtol=RTOL,
-        atol=ATOL,
-        events=(fell, left_path),
-    )
+    # Trial steps of an unstable run may overflow; the integrator rejects them, and a state that
+    # really diverges is caught below, so numpy's warnings would only be noise.
+    with np.errstate(over="ignore", invalid="ignore"):
+        sol = solve_ivp(
+            rhs,
+            (0.0, t_end),
+            y0,
+            method="DOP853",
+            t_eval=grid,
+            rtol=RTOL,
+            atol=ATOL,
+            events=(fell, left_path),
+        )
     status = Status()
     if sol.status == 1:
         which = 0 if len(sol.t_events[0]) else 1

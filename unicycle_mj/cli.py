@@ -53,10 +53,18 @@ def add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lead-in", type=_float, help="straight lead-in L0 [m] (>= 0, default 2)")
     p.add_argument("--poles", type=str, help="six closed-loop poles [1/s], comma-separated")
     p.add_argument("--duration", type=_float, help="simulated time T [s] (> 0)")
+    p.add_argument("--disc-mass", type=_float, help="disc mass m [kg] (default 10, Table 1)")
+    p.add_argument("--radius", type=_float, help="disc radius R [m] (default 0.3)")
+    p.add_argument("--point-mass", type=_float, help="point mass m0 [kg] (default 5)")
+    p.add_argument("--gravity", type=_float, help="gravitational acceleration g [m/s^2] (9.81)")
 
 
 def scenario_from_args(a: argparse.Namespace):
+    from analytic.params import Parameters
     from analytic.presets import scenario_from_options
+
+    given = {k: getattr(a, k) for k in ("disc_mass", "radius", "point_mass", "gravity")}
+    given = {k: v for k, v in given.items() if v is not None}
 
     return scenario_from_options(
         preset=a.preset,
@@ -66,6 +74,7 @@ def scenario_from_args(a: argparse.Namespace):
         lead_in=a.lead_in,
         poles=parse_poles(a.poles) if a.poles else None,
         duration=a.duration,
+        params=Parameters(**given) if given else None,
     )
 
 
@@ -157,7 +166,21 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         f"max|r| {fmt(m['slider_pos'])} m",
     )
     emit_json(report, a.json)
+    require_path_frame(scenario, [traj])
     return 0
+
+
+def require_path_frame(scenario, trajectories) -> None:
+    """A lane change too sharp for the path frame (1 - kappa*eps -> 0) is a bad input."""
+    for tr in trajectories:
+        if tr.status.kind == "left_path":
+            kmax = scenario.path.max_curvature
+            raise InvalidInputError(
+                f"the lane change (offset {getattr(scenario.path, 'offset', '?')} m, length "
+                f"{getattr(scenario.path, 'length', '?')} m, kmax {kmax:.4g} 1/m) is too sharp: on "
+                f"{tr.model}, 1 - kappa*eps reached 0 at t = {tr.status.time:.3f} s; expected a "
+                "longer lane change or a smaller offset"
+            )
 
 
 def mujoco_settings_from_args(a: argparse.Namespace):
@@ -213,6 +236,8 @@ def cmd_compare(a: argparse.Namespace) -> int:
     report = {"runs": [r.report() for r in runs]}
     say(a, "\n\n".join(format_run(r) for r in runs))
     emit_json(report, a.json)
+    for r in runs:
+        require_path_frame(r.scenario, [r.analytic, r.mujoco])
     if a.out or a.spawn or a.connect or a.serve:
         from unicycle_mj.rerun_log import log_runs
 

@@ -18,6 +18,7 @@ from analytic.controller import PathController
 from analytic.equations import contact_point
 from analytic.errors import InvalidInputError
 from analytic.scenario import Scenario
+from analytic.simulate import PATH_FRAME_MARGIN
 from analytic.state import PathState, State
 from analytic.trajectory import Status, Trajectory
 from unicycle_mj.model import DEFAULT_SETTINGS, MujocoSettings, load_model
@@ -112,6 +113,13 @@ def _check(scenario: Scenario, d: mujoco.MjData, x: State, q: PathState, t: floa
     state = {**x._asdict(), **q._asdict()}
     if not all(math.isfinite(v) for v in state.values()):
         return Status("diverged", t, f"non-finite MuJoCo state at t = {t:.4f} s", _finite(state))
+    if 1.0 - scenario.path.curvature(q.s) * q.lateral_error <= PATH_FRAME_MARGIN:
+        return Status(
+            "left_path",
+            t,
+            f"1 - kappa*eps fell to {PATH_FRAME_MARGIN} at t = {t:.4f} s (path frame singular)",
+            state,
+        )
     if abs(x.tilt) >= scenario.tilt_limit:
         return Status(
             "fell", t, f"|tilt| reached {scenario.tilt_limit:.3g} rad at t = {t:.4f} s", state
