@@ -241,7 +241,15 @@ def cmd_compare(a: argparse.Namespace) -> int:
     if a.out or a.spawn or a.connect or a.serve:
         from unicycle_mj.rerun_log import log_runs
 
-        log_runs(runs, a.out, spawn=a.spawn, connect_url=a.connect, serve=a.serve, host=a.host)
+        log_runs(
+            runs,
+            a.out or None,
+            spawn=a.spawn,
+            connect_url=a.connect,
+            serve=a.serve,
+            host=a.host,
+            mjcf_path=a.mjcf,
+        )
         if a.out:
             say(a, f"recording written to {a.out}")
     if a.screenshot:
@@ -249,7 +257,7 @@ def cmd_compare(a: argparse.Namespace) -> int:
 
         if not a.out:
             raise InvalidInputError("--screenshot needs a recording: give --out FILE.rrd")
-        screenshot(a.out, a.screenshot)
+        screenshot(a.out, a.screenshot, size=(1920, 1080))
         say(a, f"screenshot written to {a.screenshot}")
     return 0
 

@@ -1,0 +1,223 @@
+"""Rerun logging: the .rrd reads back with the trajectories' entities, lengths and values, and the
+real viewer (headless) renders it. The viewer test needs Vulkan (Debian: mesa-vulkan-drivers,
+libvulkan1, which .ci/run installs); without it, it fails, it is not skipped."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from analytic.presets import preset
+from unicycle_mj.compare import SIGNALS
+from unicycle_mj.driver import run_pair
+from unicycle_mj.model import VISUAL_GEOMS
+from unicycle_mj.rerun_log import (
+    ANALYTIC_OFFSET,
+    MODELS,
+    SERIES,
+    RerunError,
+    log_runs,
+    read_rrd,
+    run_prefixes,
+    screenshot,
+)
+from unicycle_mj.visual import body_poses, body_tree
+
+GEOMS = {
+    "wheel_disc": "wheel",
+    "spin_mark": "wheel",
+    "axle": "wheel",
+    "point_mass": "wheel/slider",
+}
+
+
+@pytest.fixture(scope="module")
+def logged(tmp_path_factory):
+    """Both presets, simulated and logged once; (runs, .rrd path, simulation s, logging s)."""
+    t0 = time.perf_counter()
+    runs = [run_pair(preset("paper-slow")), run_pair(preset("paper-fast"))]
+    t_sim = time.perf_counter() - t0
+    rrd = tmp_path_factory.mktemp("rerun") / "compare.rrd"
+    t0 = time.perf_counter()
+    out = log_runs(runs, rrd)
+    t_log = time.perf_counter() - t0
+    assert out.prefixes == ["paper-slow", "paper-fast"]
+    return runs, rrd, t_sim, t_log
+
+
+@pytest.fixture(scope="module")
+def data(logged):
+    return read_rrd(logged[1])
+
+
+def test_expected_entities_per_run(logged, data):
+    runs, *_ = logged
+    for run in runs:
+        p = f"/{run.scenario.name}"
+        expected = {f"{p}/ground", *(f"{p}/deviation/{k}" for k in SIGNALS)}
+        for m in MODELS:
+            expected |= {f"{p}/{m}", f"{p}/{m}/path", f"{p}/{m}/track"}
+            expected |= {f"{p}/{m}/{k}" for k in SERIES}
+            expected |= {f"{p}/{m}/unicycle/wheel", f"{p}/{m}/unicycle/wheel/slider"}
+            expected |= {f"{p}/{m}/unicycle/{body}/{g}" for g, body in GEOMS.items()}
+        assert expected <= set(data), sorted(expected - set(data))
+    assert len(RrdReader(str(logged[1])).blueprints()) == 1
+
+
+def test_rows_and_values_equal_the_trajectories(logged, data):
+    runs, *_ = logged
+    for run in runs:
+        p = f"/{run.scenario.name}"
+        for m in MODELS:
+            tr = getattr(run, m)
+            for key in SERIES:
+                e = data[f"{p}/{m}/{key}"]
+                assert len(e["Scalars:scalars"]) == len(tr)
+                np.testing.assert_array_equal(e["Scalars:scalars"], tr.signal(key))
+                np.testing.assert_allclose(e["time"], tr.time, rtol=0, atol=2e-9)
+                assert e["SeriesLines:names"] == [m]
+            # positions are stored as float32
+            track = data[f"{p}/{m}/track"]["Points3D:positions"]
+            np.testing.assert_allclose(track[:, :2], tr.contact_point, atol=1e-5)
+            wheel = data[f"{p}/{m}/unicycle/wheel"]["Transform3D:translation"]
+            g = np.column_stack([tr.state.x_G, tr.state.y_G])
+            np.testing.assert_allclose(wheel[:, :2], g, atol=1e-5)
+            np.testing.assert_allclose(
+                wheel[:, 2], run.scenario.params.radius * np.cos(tr.state.tilt), atol=1e-6
+            )
+            slider = data[f"{p}/{m}/unicycle/wheel/slider"]["Transform3D:translation"]
+            np.testing.assert_allclose(slider[:, 1], tr.state.slider_pos, atol=1e-6)
+            np.testing.assert_allclose(slider[:, [0, 2]], 0.0, atol=1e-6)
+        np.testing.assert_allclose(
+            data[f"{p}/analytic"]["Transform3D:translation"][0], ANALYTIC_OFFSET
+        )
+        for key in SIGNALS:
+            e = data[f"{p}/deviation/{key}"]
+            np.testing.assert_array_equal(e["Scalars:scalars"], run.deviation.series[key])
+
+
+def test_both_models_are_drawn_from_the_same_geometry(logged, data):
+    p = f"/{logged[0][0].scenario.name}"
+    for g, body in GEOMS.items():
+        a, b = (data[f"{p}/{m}/unicycle/{body}/{g}"] for m in MODELS)
+        assert a.keys() == b.keys()
+        for col in a:
+            np.testing.assert_array_equal(np.asarray(a[col]), np.asarray(b[col]))
+
+
+def test_body_tree_and_relative_slider_pose():
+    from analytic.params import TABLE_1
+    from analytic.state import State
+    from unicycle_mj.model import load_model
+    from unicycle_mj.state import to_mujoco
+
+    model = load_model(TABLE_1)
+    nodes = body_tree(model)
+    assert [n.path for n in nodes] == ["wheel", "wheel/slider"]
+    names = {model.geom(g).name for n in nodes for g in n.geoms}
+    assert names == set(VISUAL_GEOMS)
+    x = State(tilt=np.array([0.3, -0.2]), slider_pos=np.array([0.1, -0.05]), psi=1.0, phi=2.0)
+    poses = body_poses(model, nodes, to_mujoco(x, TABLE_1)[0])
+    pos, quat = poses[nodes[1].body_id]
+    np.testing.assert_allclose(pos, [[0, 0.1, 0], [0, -0.05, 0]], atol=1e-12)
+    np.testing.assert_allclose(np.abs(quat[:, 0]), 1.0, atol=1e-12)
+
+
+def test_run_prefixes_are_unique(logged):
+    run = logged[0][0]
+    assert run_prefixes([run, run, run]) == ["paper-slow", "paper-slow-2", "paper-slow-3"]
+
+
+def test_logging_is_fast_compared_with_simulation(logged):
+    _, _, t_sim, t_log = logged
+    print(f"simulation {t_sim:.3f} s, logging {t_log:.3f} s, ratio {t_log / t_sim:.3f}")
+    assert t_log <= 0.3 * t_sim  # target 0.1; loose against CI noise
+
+
+def test_errors_are_typed(logged, tmp_path):
+    runs, *_ = logged
+    with pytest.raises(RerunError, match="nothing to log to"):
+        log_runs(runs)
+    with pytest.raises(RerunError, match="no runs"):
+        log_runs([], tmp_path / "x.rrd")
+    with pytest.raises(RerunError, match="invalid endpoint"):
+        log_runs(runs[:1], connect_url="http://nowhere")
+    with pytest.raises(RerunError, match="does not exist"):
+        screenshot(tmp_path / "missing.rrd", tmp_path / "x.png")
+
+
+def test_serve_binds_localhost(logged):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = log_runs(logged[0][:1], serve=True, port=port)
+    try:
+        assert out.serve_uri == f"rerun+http://127.0.0.1:{port}/proxy"
+    finally:
+        out.recording.disconnect()
+
+
+def test_headless_viewer_screenshot_is_not_blank(logged, tmp_path):
+    """The real viewer renders the recording: many colours, and both models' line colours."""
+    from PIL import Image
+
+    png = screenshot(logged[1], tmp_path / "shot.png", size=(1280, 720), time=5.0)
+    img = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    assert img.shape == (720, 1280, 3)
+    n_colours = len(np.unique(img.reshape(-1, 3) @ np.array([1 << 16, 1 << 8, 1])))
+    assert n_colours > 1000 and img.std() > 20, (n_colours, img.std())
+    plots = img[img.shape[0] // 3 :]  # below the 3D view: the time series
+    for rgb in ((31, 119, 180), (255, 127, 14)):  # analytic blue, MuJoCo orange
+        close = np.all(np.abs(plots - np.array(rgb)) < 40, axis=-1)
+        assert close.sum() > 500, f"too few pixels of {rgb}: the time series are not drawn"
+
+
+def test_docs_screenshot_is_small():
+    """The README's screenshot exists and stays below 500 KB."""
+    png = Path(__file__).resolve().parent.parent / "docs" / "images" / "compare.png"
+    assert png.is_file() and png.stat().st_size < 500_000
+
+
+def test_screenshot_without_a_graphics_driver_fails_clearly(logged, tmp_path, monkeypatch):
+    monkeypatch.setenv("VK_ICD_FILENAMES", str(tmp_path / "no-such-driver.json"))
+    with pytest.raises(RerunError, match="needs a Vulkan driver"):
+        screenshot(logged[1], tmp_path / "x.png", timeout=30)
+
+
+def test_viewer_cli_screenshot_to_is_not_blank(logged, tmp_path):
+    """The viewer's own `rerun FILE --headless --screenshot-to PNG` renders the recording.
+
+    (It captures a few frames after start-up, before the time series stream in, so only the
+    layout and the 3D scene are asserted here; `screenshot` above waits for everything.)
+    """
+    import subprocess
+
+    from PIL import Image
+
+    from unicycle_mj.rerun_log import rerun_executable
+
+    png = tmp_path / "cli.png"
+    r = subprocess.run(
+        [
+            rerun_executable(),
+            str(logged[1]),
+            "--headless",
+            "--screenshot-to",
+            str(png),
+            "--window-size",
+            "1600x900",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0 and png.is_file(), r.stderr[-2000:]
+    img = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    n_colours = len(np.unique(img.reshape(-1, 3) @ np.array([1 << 16, 1 << 8, 1])))
+    assert img.std() > 10 and n_colours > 100, (n_colours, img.std())

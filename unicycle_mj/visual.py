@@ -1,0 +1,154 @@
+"""MJCF geometry as Rerun archetypes, and body poses from qpos via mj_kinematics.
+
+The visual-only geoms of the model (contype = conaffinity = 0: wheel_disc, spin_mark, axle,
+point_mass in models/unicycle.xml) become static Rerun shapes in their geom frames; the bodies
+that carry them form an entity tree whose poses (relative to the parent body) are computed in
+bulk from a (N, nq) array of qpos. Both simulators are drawn through this one route, so they
+look alike.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from unicycle_mj.state import rotation_from_quat
+
+_G = mujoco.mjtGeom
+
+
+@dataclass(frozen=True)
+class BodyNode:
+    """A body drawn in Rerun: its entity path below the model root and its drawable geoms."""
+
+    body_id: int
+    parent_id: int
+    path: str
+    geoms: tuple[int, ...]
+
+
+def entity_part(name: str) -> str:
+    """``name`` reduced to characters safe in an entity path part (others become ``_``)."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", name) or "_"
+
+
+def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int, fallback: str) -> str:
+    return entity_part(mujoco.mj_id2name(model, obj, i) or f"{fallback}_{i}")
+
+
+def visual_geoms(model: mujoco.MjModel) -> list[int]:
+    """Ids of the visual-only geoms (contype = conaffinity = 0) that are not planes."""
+    return [
+        g
+        for g in range(model.ngeom)
+        if model.geom_contype[g] == 0
+        and model.geom_conaffinity[g] == 0
+        and model.geom_type[g] != _G.mjGEOM_PLANE
+    ]
+
+
+def body_tree(model: mujoco.MjModel) -> list[BodyNode]:
+    """The bodies carrying visual geoms and their ancestors, parents before children."""
+    geoms: dict[int, list[int]] = {}
+    for g in visual_geoms(model):
+        geoms.setdefault(int(model.geom_bodyid[g]), []).append(g)
+    keep: set[int] = set()
+    for b in geoms:
+        while b > 0 and b not in keep:
+            keep.add(b)
+            b = int(model.body_parentid[b])
+    nodes: dict[int, BodyNode] = {}
+    for b in sorted(keep):  # MuJoCo numbers parents before their children
+        parent = int(model.body_parentid[b])
+        name = _name(model, mujoco.mjtObj.mjOBJ_BODY, b, "body")
+        path = f"{nodes[parent].path}/{name}" if parent in nodes else name
+        nodes[b] = BodyNode(b, parent, path, tuple(geoms.get(b, ())))
+    return list(nodes.values())
+
+
+def geom_name(model: mujoco.MjModel, g: int) -> str:
+    """Entity name of geom ``g``."""
+    return _name(model, mujoco.mjtObj.mjOBJ_GEOM, g, "geom")
+
+
+def geom_shape(model: mujoco.MjModel, g: int) -> rr.AsComponents | None:
+    """The shape of geom ``g`` in its own frame, coloured by its rgba; None if not drawable."""
+    kind, size = model.geom_type[g], model.geom_size[g]
+    color = np.round(np.clip(model.geom_rgba[g], 0, 1) * 255).astype(np.uint8)
+    solid = rr.components.FillMode.Solid
+    if kind == _G.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(half_sizes=[size[[0, 0, 0]]], colors=color, fill_mode=solid)
+    if kind == _G.mjGEOM_ELLIPSOID:
+        return rr.Ellipsoids3D(half_sizes=[size], colors=color, fill_mode=solid)
+    if kind == _G.mjGEOM_BOX:
+        return rr.Boxes3D(half_sizes=[size], colors=color, fill_mode=solid)
+    if kind == _G.mjGEOM_CYLINDER:  # along z, centred
+        return rr.Cylinders3D(lengths=2 * size[1], radii=size[0], colors=color, fill_mode=solid)
+    if kind == _G.mjGEOM_CAPSULE:  # Rerun's capsule starts at its origin, MuJoCo's is centred
+        return rr.Capsules3D(
+            lengths=2 * size[1],
+            radii=size[0],
+            translations=[[0, 0, -size[1]]],
+            colors=color,
+            fill_mode=solid,
+        )
+    if kind == _G.mjGEOM_MESH:
+        m = model.geom_dataid[g]
+        v0, nv = model.mesh_vertadr[m], model.mesh_vertnum[m]
+        f0, nf = model.mesh_faceadr[m], model.mesh_facenum[m]
+        return rr.Mesh3D(
+            vertex_positions=model.mesh_vert[v0 : v0 + nv],
+            triangle_indices=model.mesh_face[f0 : f0 + nf],
+            albedo_factor=color,
+        )
+    return None
+
+
+def xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
+    """MuJoCo's (w, x, y, z) quaternions as Rerun's (x, y, z, w), shape (..., 4)."""
+    return np.concatenate([quat_wxyz[..., 1:], quat_wxyz[..., :1]], axis=-1)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def body_poses(
+    model: mujoco.MjModel, nodes: list[BodyNode], qpos: np.ndarray
+) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Pose of each body relative to its parent body for every row of ``qpos`` (N, nq).
+
+    Returns body id -> (translation (N, 3) [m], quaternion (N, 4) as w, x, y, z).
+    """
+    data = mujoco.MjData(model)
+    qpos = np.atleast_2d(np.asarray(qpos, dtype=float))
+    n = len(qpos)
+    xpos, xquat = np.empty((n, model.nbody, 3)), np.empty((n, model.nbody, 4))
+    for k in range(n):
+        data.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(model, data)
+        xpos[k], xquat[k] = data.xpos, data.xquat
+    out = {}
+    for node in nodes:
+        p, q = xpos[:, node.body_id], xquat[:, node.body_id]
+        if node.parent_id > 0:
+            conj = xquat[:, node.parent_id] * np.array([1.0, -1.0, -1.0, -1.0])
+            rot_t = np.swapaxes(rotation_from_quat(xquat[:, node.parent_id]), -1, -2)
+            p = np.einsum("nij,nj->ni", rot_t, p - xpos[:, node.parent_id])
+            q = _quat_mul(conj, q)
+        out[node.body_id] = (p, q)
+    return out
