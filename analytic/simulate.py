@@ -68,19 +68,26 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
 
     def rhs(_t: float, y: np.ndarray) -> np.ndarray:
         x, q = State(*y[:N_STATE]), PathState(*y[N_STATE:_P])
-        u = ctrl.force(x, q)
-        return np.array(
-            (
-                *state_derivative(x, u, p, math),
-                *path_frame_rates(x, q, float(path.curvature(q.s)), p, math),
-                *contact_point_velocity(x, p, math),
+        try:
+            u = ctrl.force(x, q)
+            return np.array(
+                (
+                    *state_derivative(x, u, p, math),
+                    *path_frame_rates(x, q, float(path.curvature(q.s)), p, math),
+                    *contact_point_velocity(x, p, math),
+                )
             )
-        )
+        except (ValueError, ArithmeticError):
+            # a trial step that overflowed (math.sin(inf), curvature(nan)): NaN makes the
+            # integrator reject it; a run that truly diverges ends with status "diverged"
+            return np.full(y.shape, np.nan)
 
     def fell(_t: float, y: np.ndarray) -> float:
         return scenario.tilt_limit - abs(y[4])
 
     def left_path(_t: float, y: np.ndarray) -> float:
+        if not np.isfinite(y[N_STATE]):
+            return float("nan")
         return 1.0 - float(path.curvature(y[N_STATE])) * y[N_STATE + 1] - PATH_FRAME_MARGIN
 
     fell.terminal = left_path.terminal = True  # type: ignore[attr-defined]
