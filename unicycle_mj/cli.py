@@ -94,6 +94,18 @@ def emit_json(report: dict, target: str | None) -> None:
         raise InvalidInputError(f"--json {target!r} cannot be written: {e.strerror}") from None
 
 
+def check_json_target(target: str | None) -> None:
+    """Fail before any work if the --json file cannot be written."""
+    if target in (None, "-"):
+        return
+    p = Path(target)
+    folder = p.parent if str(p.parent) else Path(".")
+    if p.is_dir() or not folder.is_dir():
+        raise InvalidInputError(
+            f"--json {target!r} cannot be written: no such folder or a directory"
+        )
+
+
 def say(a: argparse.Namespace, text: str) -> None:
     """Human-readable output; goes to stderr when the JSON goes to stdout."""
     print(text, file=sys.stderr if getattr(a, "json", None) == "-" else sys.stdout)
@@ -143,6 +155,7 @@ def cmd_stability(a: argparse.Namespace) -> int:
 
 def cmd_simulate(a: argparse.Namespace) -> int:
     scenario = scenario_from_args(a)
+    check_json_target(a.json)
     if a.model == "analytic":
         from analytic.simulate import simulate
 
@@ -232,6 +245,11 @@ def cmd_compare(a: argparse.Namespace) -> int:
         from unicycle_mj.model import read_spec
 
         read_spec(a.mjcf)  # a bad model file fails before anything runs
+    if a.out:
+        from unicycle_mj.rerun_log import check_writable
+
+        check_writable(a.out)  # so does an output that cannot be written
+    check_json_target(a.json)
     runs = [run_pair(sc, settings, a.mjcf) for sc in scenarios]
     report = {"runs": [r.report() for r in runs]}
     say(a, "\n\n".join(format_run(r) for r in runs))

@@ -129,57 +129,131 @@ def log_runs(
 ) -> LoggedRuns:
     """Log ``runs`` and the default blueprint to an .rrd file and/or viewers.
 
-    Sinks, any combination: ``path`` (an .rrd file), ``spawn`` (start a viewer on port 9876),
-    ``connect_url`` (a running viewer, e.g. ``rerun+http://127.0.0.1:9876/proxy``), ``serve``
-    (a gRPC server on ``host``:``port``, 127.0.0.1 by default; keep the returned recording
-    alive while viewers read, the .rrd is finished when it is closed). Without ``serve`` the
-    sinks are closed on return, so the file is complete. With no sink at all, ``recording``
-    must be given and keeps its own sinks. ``mjcf_path`` is the model whose geometry is drawn
-    (default models/unicycle.xml). Raises RerunError.
+    Sinks, any combination, served in this order so that a failing live sink never costs the
+    file: ``path`` (an .rrd file, overwritten if it exists; its folder must exist), then
+    ``connect_url`` (a running viewer, e.g. ``rerun+http://127.0.0.1:9876/proxy``; checked to
+    accept connections first), ``spawn`` (start a viewer on the written file, or on port
+    9876 when there is none; checked to stay up), ``serve`` (a gRPC server on ``host``:``port``,
+    127.0.0.1 by default; keep the returned recording alive while viewers read).
+    With no sink, ``recording`` must be given and keeps its own sinks. ``mjcf_path`` is the
+    model whose geometry is drawn (default models/unicycle.xml). Raises RerunError.
     """
     if not runs:
         raise RerunError("no runs to log")
     if spawn and serve and port == VIEWER_PORT:
         raise RerunError(f"spawn and serve both want port {port}; serve on another port")
-    rec = recording or rr.RecordingStream(APPLICATION_ID)
-    prefixes = run_prefixes(runs)
-    bp = blueprint(prefixes, runs)
-    sinks: list = []
-    serve_uri = None
-    try:
-        if path is not None:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(str(path)))
-        if spawn:
-            rr.spawn(
-                port=VIEWER_PORT,
-                connect=False,
-                hide_welcome_screen=True,
-                executable_path=rerun_executable(),
-            )
-            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
-        if connect_url is not None:
-            sinks.append(rr.GrpcSink(connect_url))
-        if serve:
-            server = rr.GrpcServerSink(bind_ip=host, port=port)
-            serve_uri = server.uri
-            sinks.append(server)
-        if sinks:
-            rec.set_sinks(*sinks, default_blueprint=bp)
-        elif recording is None:
+    if path is not None:
+        check_writable(path)
+    if not (path or spawn or connect_url or serve):
+        if recording is None:
             raise RerunError(
                 "nothing to log to: give a path, spawn, connect_url, serve or recording"
             )
+        _send(recording, runs, mjcf_path)
+        return LoggedRuns(recording, run_prefixes(runs))
+    written = f"; the recording was written to {str(path)!r}" if path is not None else ""
+    last = recording or rr.RecordingStream(APPLICATION_ID)
+    if path is not None:
+        _send_to(last, [rr.FileSink(str(path))], runs, mjcf_path)
+    if connect_url is not None:
+        _require_listening(connect_url, written)
+        last = rr.RecordingStream(APPLICATION_ID)
+        _send_to(last, [rr.GrpcSink(connect_url)], runs, mjcf_path)
+    if spawn:
+        if path is not None:
+            start_viewer([str(path)], written)
         else:
-            rec.send_blueprint(bp)
-        for prefix, run in zip(prefixes, runs, strict=True):
+            start_viewer(["--port", str(VIEWER_PORT)], written)
+            last = rr.RecordingStream(APPLICATION_ID)
+            _send_to(
+                last, [rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy")], runs, mjcf_path
+            )
+    serve_uri = None
+    if serve:
+        last = rr.RecordingStream(APPLICATION_ID)
+        try:
+            server = rr.GrpcServerSink(bind_ip=host, port=port)
+        except (OSError, RuntimeError, ValueError) as exc:
+            raise RerunError(
+                f"cannot serve on {host}:{port}: {' '.join(str(exc).split())}{written}"
+            ) from None
+        serve_uri = server.uri
+        _send_to(last, [server], runs, mjcf_path, close=False)
+    return LoggedRuns(last, run_prefixes(runs), serve_uri)
+
+
+def check_writable(path: str | Path) -> None:
+    """Raise RerunError unless ``path`` can be (over)written: its folder exists and is writable."""
+    p = Path(path)
+    if p.is_dir():
+        raise RerunError(f"output {str(p)!r} is a directory; expected a file path such as out.rrd")
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise RerunError(f"cannot write {str(p)!r}: the folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise RerunError(f"cannot write {str(p)!r}: permission denied")
+
+
+def _send(rec: rr.RecordingStream, runs: Sequence[PairedRun], mjcf_path: str | Path | None) -> None:
+    rec.send_blueprint(blueprint(run_prefixes(runs), runs))
+    for prefix, run in zip(run_prefixes(runs), runs, strict=True):
+        log_run(rec, run, prefix, mjcf_path=mjcf_path)
+    rec.flush()
+
+
+def _send_to(
+    rec: rr.RecordingStream,
+    sinks: list,
+    runs: Sequence[PairedRun],
+    mjcf_path: str | Path | None,
+    close: bool = True,
+) -> None:
+    """Send everything to ``sinks``; ``close`` finishes them (an .rrd gets its footer)."""
+    try:
+        rec.set_sinks(*sinks, default_blueprint=blueprint(run_prefixes(runs), runs))
+        for prefix, run in zip(run_prefixes(runs), runs, strict=True):
             log_run(rec, run, prefix, mjcf_path=mjcf_path)
         rec.flush()
-        if sinks and not serve:
-            rec.disconnect()  # writes the file's footer
+        if close:
+            rec.disconnect()
     except (OSError, RuntimeError, ValueError) as exc:
         raise RerunError(f"logging to Rerun failed: {' '.join(str(exc).split())}") from None
-    return LoggedRuns(rec, prefixes, serve_uri)
+
+
+def _require_listening(url: str, written: str, timeout: float = 2.0) -> None:
+    """Raise RerunError unless something accepts TCP connections at the host:port of ``url``."""
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(url.replace("rerun+", "", 1))
+    if parts.hostname is None or parts.port is None:
+        raise RerunError(
+            f"--connect {url!r} is not a URL such as rerun+http://127.0.0.1:9876/proxy"
+        )
+    try:
+        with socket.create_connection((parts.hostname, parts.port), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise RerunError(
+            f"no Rerun viewer listens at {url!r} ({exc.strerror or exc}){written}"
+        ) from None
+
+
+def start_viewer(args: list[str], written: str, grace: float = 3.0) -> subprocess.Popen:
+    """Start the Rerun viewer with ``args``; raise RerunError if it exits within ``grace`` s."""
+    log = tempfile.TemporaryFile(mode="w+")
+    proc = subprocess.Popen(
+        [rerun_executable(), *args], stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+    )
+    deadline = monotonic() + grace
+    while monotonic() < deadline:
+        if proc.poll() is not None:
+            log.seek(0)
+            tail = " ".join(log.read().split("stack backtrace:")[0].split())[-300:]
+            raise RerunError(
+                f"no Rerun viewer could start (exit code {proc.returncode}: {tail}){written}"
+            )
+        sleep(0.1)
+    return proc
 
 
 def read_rrd(path: str | Path) -> dict[str, dict[str, Any]]:
