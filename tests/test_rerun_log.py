@@ -144,10 +144,24 @@ def test_errors_are_typed(logged, tmp_path):
         log_runs(runs)
     with pytest.raises(RerunError, match="no runs"):
         log_runs([], tmp_path / "x.rrd")
-    with pytest.raises(RerunError, match="invalid endpoint"):
+    with pytest.raises(RerunError, match="is not a URL such as"):
         log_runs(runs[:1], connect_url="http://nowhere")
+    out = tmp_path / "kept.rrd"
+    with pytest.raises(RerunError, match="no Rerun viewer listens at .*was written to"):
+        log_runs(runs[:1], out, connect_url=f"rerun+http://127.0.0.1:{free_port()}/proxy")
+    assert read_rrd(out)  # the file is complete although the live sink failed
+    with pytest.raises(RerunError, match="folder .* does not exist"):
+        log_runs(runs[:1], tmp_path / "no" / "such" / "x.rrd")
     with pytest.raises(RerunError, match="does not exist"):
         screenshot(tmp_path / "missing.rrd", tmp_path / "x.png")
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def test_serve_binds_localhost(logged):
