@@ -137,19 +137,47 @@ def cmd_gains(a: argparse.Namespace) -> int:
 
 
 def cmd_stability(a: argparse.Namespace) -> int:
-    from unicycle_mj.stability import stability_report
+    from unicycle_mj.stability import format_stability, log_stability, stability_report
 
-    report = stability_report(mujoco=a.mujoco)
-    lines = [
-        f"critical speed (from eigenvalues): {report['critical_speed']:.6f} m/s"
-        f"  (eq. 18: {report['critical_speed_formula']:.6f} m/s)"
-    ]
-    if report.get("critical_speed_mujoco") is not None:
-        lines.append(
-            f"critical speed (MuJoCo runs):      {report['critical_speed_mujoco']:.6f} m/s"
-        )
-    say(a, "\n".join(lines))
+    return run_study(a, lambda: stability_report(mujoco=a.mujoco), format_stability, log_stability)
+
+
+def cmd_convergence(a: argparse.Namespace) -> int:
+    from unicycle_mj.convergence import convergence_study, format_convergence, log_convergence
+
+    return run_study(
+        a, lambda: convergence_study(quick=a.quick), format_convergence, log_convergence
+    )
+
+
+def cmd_crossval(a: argparse.Namespace) -> int:
+    from unicycle_mj.crossval import crossval_report, format_crossval
+
+    return run_study(a, lambda: crossval_report(quick=a.quick), format_crossval, None)
+
+
+def run_study(
+    a: argparse.Namespace,
+    study: Callable[[], dict],
+    text: Callable[[dict], str],
+    log: Callable[[dict, Any], None] | None,
+) -> int:
+    """Run a study, print its table, write its JSON and (if it logs) its Rerun recording."""
+    check_json_target(a.json)
+    out = getattr(a, "out", None)
+    if out:
+        from unicycle_mj.rerun_log import check_writable
+
+        check_writable(out)
+    report = study()
+    say(a, text(report))
     emit_json(report, a.json)
+    if out and log is not None:
+        from unicycle_mj.rerun_log import file_recording
+
+        with file_recording(out) as rec:
+            log(report, rec)
+        say(a, f"recording written to {out}")
     return 0
 
 
@@ -341,8 +369,24 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_false",
         help="skip the MuJoCo runs (analytic eigenvalues only)",
     )
+    p.add_argument("--out", default="unicycle-stability.rrd", help="Rerun recording of the chart")
     add_json(p)
     p.set_defaults(func=cmd_stability)
+
+    p = sub.add_parser("convergence", help="MuJoCo-analytic deviation as dt and solref shrink")
+    p.add_argument("--quick", action="store_true", help="fewer levels (seconds, not a minute)")
+    p.add_argument("--out", default="unicycle-convergence.rrd", help="Rerun recording")
+    add_json(p)
+    p.set_defaults(func=cmd_convergence)
+
+    p = sub.add_parser(
+        "crossval",
+        help="free rolling, steady turning, energy, off-preset loops, "
+        "locked slider: analytic against MuJoCo",
+    )
+    p.add_argument("--quick", action="store_true", help="a small version of each case")
+    add_json(p)
+    p.set_defaults(func=cmd_crossval)
 
     p = sub.add_parser("simulate", help="one closed-loop lane change on one model")
     p.add_argument("--model", choices=("analytic", "mujoco"), default="analytic")

@@ -28,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 from collections.abc import Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from time import monotonic, sleep
@@ -646,3 +647,18 @@ def screenshot(
     png.parent.mkdir(parents=True, exist_ok=True)
     png.write_bytes(shot)
     return png
+
+
+@contextmanager
+def file_recording(path: str | Path, application_id: str = APPLICATION_ID):
+    """A recording stream writing to the .rrd ``path`` (checked first); finished on exit."""
+    check_writable(path)
+    rec = rr.RecordingStream(application_id)
+    try:
+        rec.set_sinks(rr.FileSink(str(path)))
+        yield rec
+        rec.flush()
+    except (OSError, RuntimeError) as exc:
+        raise RerunError(f"logging to {str(path)!r} failed: {' '.join(str(exc).split())}") from None
+    finally:
+        rec.disconnect()
