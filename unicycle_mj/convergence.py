@@ -44,26 +44,21 @@ from analytic.simulate import initial_path_state
 from analytic.simulate import simulate as simulate_analytic
 from analytic.state import N_STATE, PathState, State
 from analytic.trajectory import Status, Trajectory
-from unicycle_mj.compare import compare
+from unicycle_mj.compare import SIGNALS as COMPARED
+from unicycle_mj.compare import UNITS, compare
 from unicycle_mj.model import DEFAULT_SETTINGS, settings_with
 from unicycle_mj.simulate import simulate as simulate_mujoco
 from unicycle_mj.simulate import steps_per_sample
 
 PRESET_NAMES = ("paper-slow", "paper-fast")
-SIGNALS = ("lateral_error", "heading_error", "tilt", "slider_pos", "force")
-UNITS = {
-    "lateral_error": "m",
-    "heading_error": "rad",
-    "tilt": "rad",
-    "slider_pos": "m",
-    "force": "N",
-}
+SIGNALS = tuple(COMPARED)
 SHORT = {
     "lateral_error": "eps",
     "heading_error": "theta",
     "tilt": "tilt",
     "slider_pos": "r",
     "force": "u",
+    "contact_point": "P'",
 }
 
 DT_LEVELS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)
@@ -89,8 +84,10 @@ TOLERANCE_MARGIN = 3.0
 
 # Measured by `unicycle-mj convergence` (sweep "tied", row dt = 1e-3 s, tc = 2e-3 s: the default
 # MujocoSettings; the same numbers as `unicycle-mj compare`), mujoco 4.0.1, max |MuJoCo - analytic|:
-#   paper-slow: eps 1.230e-6 m, theta 4.435e-6 rad, tilt 5.157e-6 rad, r 4.990e-6 m, u 1.439e-2 N
-#   paper-fast: eps 2.463e-4 m, theta 3.683e-4 rad, tilt 1.044e-4 rad, r 4.311e-4 m, u 6.278e-2 N
+#   paper-slow: eps 1.230e-6 m, theta 4.435e-6 rad, tilt 5.157e-6 rad, r 4.990e-6 m, u 1.439e-2 N,
+#               contact point 1.882e-6 m
+#   paper-fast: eps 2.463e-4 m, theta 3.683e-4 rad, tilt 1.044e-4 rad, r 4.311e-4 m, u 6.278e-2 N,
+#               contact point 2.472e-4 m
 MEASURED_DEFAULT = {
     "paper-slow": {
         "lateral_error": 1.230e-6,
@@ -98,6 +95,7 @@ MEASURED_DEFAULT = {
         "tilt": 5.157e-6,
         "slider_pos": 4.990e-6,
         "force": 1.439e-2,
+        "contact_point": 1.882e-6,
     },
     "paper-fast": {
         "lateral_error": 2.463e-4,
@@ -105,6 +103,7 @@ MEASURED_DEFAULT = {
         "tilt": 1.044e-4,
         "slider_pos": 4.311e-4,
         "force": 6.278e-2,
+        "contact_point": 2.472e-4,
     },
 }
 # Tolerance = 3 x measured, rounded up to 2 significant digits, capped by TARGETS (only
@@ -117,6 +116,7 @@ TOLERANCES = {
         "tilt": 1.6e-5,
         "slider_pos": 1.5e-5,
         "force": 4.4e-2,
+        "contact_point": 5.7e-6,
     },
     "paper-fast": {
         "lateral_error": 7.4e-4,
@@ -124,6 +124,7 @@ TOLERANCES = {
         "tilt": 3.2e-4,
         "slider_pos": 1.3e-3,
         "force": 1.9e-1,
+        "contact_point": 7.5e-4,
     },
 }
 
