@@ -340,6 +340,61 @@ def cmd_fidelity(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(a: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from analytic.gains import PAPER_POLES
+    from unicycle_mj.sweep import grid, log_sweep, outcome, parse_range, run_sweep, summarize
+
+    speeds = parse_range(a.speeds, "speeds")
+    offsets = parse_range(a.offsets, "offsets")
+    lengths = parse_range(a.lengths, "lengths")
+    poles = parse_poles(a.poles) if a.poles else PAPER_POLES
+    points = grid(speeds, offsets, lengths, a.lead_in)
+    check_json_target(a.json)
+    if a.out:
+        from unicycle_mj.rerun_log import check_writable
+
+        check_writable(a.out)
+    bar = tqdm(
+        total=len(points),
+        desc="sweep",
+        unit="run",
+        file=sys.stderr,
+        disable=None if a.progress else True,
+    )
+    results = run_sweep(
+        points,
+        poles,
+        mujoco_settings_from_args(a),
+        jobs=a.jobs,
+        progress=lambda done, _total: bar.update(done - bar.n),
+    )
+    bar.close()
+    summary = summarize(results)
+    lines = [
+        f"{'speed':>7} {'offset':>7} {'length':>7}  {'outcome':<16} {'max|d eps| [m]':>15}"
+        f" {'max|d theta| [rad]':>19}"
+    ]
+    for r in results:
+        pt, dv = r["point"], r["deviation"]
+        lines.append(
+            f"{pt['speed']:>7.3g} {pt['offset']:>7.3g} {pt['length']:>7.3g}  "
+            f"{outcome(r):<16} {fmt(dv['lateral_error']['max_abs']):>15}"
+            f" {fmt(dv['heading_error']['max_abs']):>19}"
+        )
+    lines.append(f"outcomes: {summary['outcomes']}")
+    say(a, "\n".join(lines))
+    emit_json({"summary": summary, "runs": results}, a.json)
+    if a.out:
+        from unicycle_mj.rerun_log import file_recording
+
+        with file_recording(a.out) as rec:
+            log_sweep(results, rec)
+        say(a, f"recording written to {a.out}")
+    return 0
+
+
 def fmt(v: float | None) -> str:
     return "null" if v is None else f"{v:.4g}"
 
@@ -415,6 +470,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshot", metavar="FILE.png", help="headless viewer screenshot")
     add_json(p)
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("sweep", help="many paired comparisons over a grid, in parallel")
+    p.add_argument("--speeds", required=True, help="speeds [m/s]: A:B:N or a,b,c")
+    p.add_argument("--offsets", default="1", help="offsets Y [m]: A:B:N or a,b,c (default 1)")
+    p.add_argument("--lengths", default="12", help="lengths Lc [m]: A:B:N or a,b,c (default 12)")
+    p.add_argument("--lead-in", type=_float, help="straight lead-in L0 [m] (default 2)")
+    p.add_argument("--poles", type=str, help="six closed-loop poles [1/s], comma-separated")
+    p.add_argument("--dt", type=_float, help="MuJoCo timestep [s] (must divide 0.01 s)")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.add_argument("--out", default="unicycle-sweep.rrd", help="Rerun recording of the map")
+    add_json(p)
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("fidelity", help="MuJoCo settings against the ideal rolling model")
     p.add_argument("--quick", action="store_true", help="a few cases, short runs (seconds)")

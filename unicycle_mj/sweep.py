@@ -13,6 +13,7 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -143,3 +144,86 @@ def summarize(results: Sequence[dict]) -> dict:
         ]
         worst[sig] = max(vals) if vals else math.nan
     return {"outcomes": counts, "worst_max_abs": worst, "n_points": len(results)}
+
+
+OUTCOME_COLORS = {
+    "ok": (44, 160, 44),
+    "analytic_failed": (255, 127, 14),
+    "mujoco_failed": (148, 103, 189),
+    "both_failed": (214, 39, 40),
+}
+"""Map colours: green ok, orange analytic fell, purple MuJoCo fell, red both."""
+
+
+def log_sweep(results: Sequence[dict], recording: Any) -> None:
+    """Log the sweep's map to Rerun: per offset Y, a grid of speed (across) by length (down).
+
+    ``sweep/Y=<offset>/outcome``: one disc per grid point coloured by outcome
+    (`OUTCOME_COLORS`) and labelled with its speed and length; ``sweep/Y=<offset>/lateral_error``:
+    an inner dot for each ok point, green (small) to red (large) on log10 max |d eps|, its
+    value as the (hover) label; ``sweep/legend``: markdown. Static data: a sweep has no time.
+    """
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    speeds = sorted({r["point"]["speed"] for r in results})
+    lengths = sorted({r["point"]["length"] for r in results})
+    offsets = sorted({r["point"]["offset"] for r in results})
+
+    def cell(r: dict) -> tuple[float, float]:  # grid cells, 1 apart; lengths grow downwards
+        return speeds.index(r["point"]["speed"]), lengths.index(r["point"]["length"])
+
+    ok_devs = [r["deviation"]["lateral_error"]["max_abs"] for r in results if outcome(r) == "ok"]
+    lo, hi = (math.log10(min(ok_devs)), math.log10(max(ok_devs))) if ok_devs else (0.0, 1.0)
+    views = []
+    for y in offsets:
+        rows = [r for r in results if r["point"]["offset"] == y]
+        base = f"sweep/Y={y:g}"
+        recording.log(
+            f"{base}/outcome",
+            rr.Points2D(
+                [cell(r) for r in rows],
+                radii=0.4,
+                colors=[OUTCOME_COLORS[outcome(r)] for r in rows],
+                labels=[
+                    f"v {r['point']['speed']:g}, Lc {r['point']['length']:g}: {outcome(r)}"
+                    for r in rows
+                ],
+                show_labels=False,
+                draw_order=1.0,
+            ),
+            static=True,
+        )
+        ok = [r for r in rows if outcome(r) == "ok"]
+        if ok:
+            dev = np.array([r["deviation"]["lateral_error"]["max_abs"] for r in ok])
+            f = (np.log10(dev) - lo) / max(hi - lo, 1e-12)
+            colors = np.column_stack([255 * f, 255 * (1 - f), np.full_like(f, 60)]).astype(np.uint8)
+            recording.log(
+                f"{base}/lateral_error",
+                rr.Points2D(
+                    [cell(r) for r in ok],
+                    radii=0.2,
+                    colors=colors,
+                    labels=[f"{d:.1e} m" for d in dev],
+                    draw_order=2.0,
+                ),
+                static=True,
+            )
+        views.append(rrb.Spatial2DView(origin=base, name=f"offset Y = {y:g} m"))
+    legend = (
+        "**Sweep map**, one view per offset Y: speed grows to the right "
+        f"({', '.join(f'{v:g}' for v in speeds)} m/s), the clothoid length Lc downwards "
+        f"({', '.join(f'{v:g}' for v in lengths)} m). Hover a disc for its point.\n\n"
+        + "\n".join(f"- {k}: rgb{v}" for k, v in OUTCOME_COLORS.items())
+        + f"\n\nInner dots: max |d eps| from {10**lo:.1e} m (green) to {10**hi:.1e} m (red)."
+    )
+    recording.log(
+        "sweep/legend", rr.TextDocument(legend, media_type=rr.MediaType.MARKDOWN), static=True
+    )
+    recording.send_blueprint(
+        rrb.Blueprint(
+            rrb.Horizontal(*views, rrb.TextDocumentView(origin="sweep/legend")),
+            collapse_panels=True,
+        )
+    )

@@ -1,0 +1,84 @@
+"""Sweeps (issue 6 point 2): the grid, the pluggable executor, the CLI and the Rerun map."""
+
+import json
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from analytic.errors import InvalidInputError
+from unicycle_mj.cli import main
+from unicycle_mj.rerun_log import read_rrd
+from unicycle_mj.sweep import grid, outcome, parse_range, run_sweep, summarize
+
+
+def test_parse_range():
+    assert parse_range("1:5:3", "speeds") == [1.0, 3.0, 5.0]
+    assert parse_range("2", "speeds") == [2.0]
+    assert parse_range("1,4", "lengths") == [1.0, 4.0]
+    for bad in ("1:2", "a:b:c", "1:2:0", "x"):
+        with pytest.raises(InvalidInputError, match="speeds"):
+            parse_range(bad, "speeds")
+
+
+def test_grid_is_validated_before_running():
+    with pytest.raises(InvalidInputError, match="speed"):
+        grid([0.0], [1.0], [10.0])
+    with pytest.raises(InvalidInputError, match="offset"):
+        grid([1.0], [-1.0], [10.0])
+    assert len(grid([1.0, 2.0], [0.5, 1.0], [10.0, 12.0, 14.0])) == 12
+
+
+@pytest.fixture(scope="module")
+def small():
+    return grid([1.0, 5.0], [1.0], [6.0, 12.0])
+
+
+@pytest.fixture(scope="module")
+def serial(small):
+    return run_sweep(small, jobs=1)
+
+
+def test_any_executor_gives_the_same_results(small, serial):
+    seen = []
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        pooled = run_sweep(small, executor=ex, progress=lambda d, n: seen.append((d, n)))
+    assert json.dumps(pooled) == json.dumps(serial)  # grid order, bit-identical
+    assert seen[-1] == (4, 4)
+
+
+def test_outcomes_and_summary(serial):
+    outs = [outcome(r) for r in serial]
+    assert outs == ["ok", "ok", "both_failed", "ok"]  # 5 m/s with Lc = 6 m falls on both models
+    s = summarize(serial)
+    assert s["outcomes"] == {"ok": 3, "both_failed": 1}
+    assert s["worst_max_abs"]["lateral_error"] < 1e-3
+
+
+def test_cli_sweep_json_and_map(tmp_path, capsys):
+    js, rrd = tmp_path / "s.json", tmp_path / "s.rrd"
+    argv = [
+        "sweep",
+        "--speeds",
+        "1:5:2",
+        "--lengths",
+        "6,12",
+        "--jobs",
+        "2",
+        "--json",
+        str(js),
+        "--out",
+        str(rrd),
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    rep = json.loads(js.read_text())
+    assert rep["summary"]["n_points"] == 4 and len(rep["runs"]) == 4
+    table = capsys.readouterr().out
+    rows = [ln for ln in table.splitlines() if ln.strip()[:1].isdigit()]
+    assert sum("both_failed" in ln for ln in rows) == 1  # the table, the JSON and the map agree
+    assert sum(outcome(r) == "both_failed" for r in rep["runs"]) == 1
+    data = read_rrd(rrd)
+    outcome_entity = next(k for k in data if k.endswith("/outcome"))
+    labels = next(v for c, v in data[outcome_entity].items() if "label" in c.lower())
+    flat = [x for row in labels for x in (row if isinstance(row, list) else [row])]
+    assert sum("both_failed" in str(x) for x in flat) == 1
