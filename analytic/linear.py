@@ -7,6 +7,7 @@ w2_hat), the input is u [N] and the outputs (22) are y = [w1, sigma_r, tilt, r, 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -98,12 +99,22 @@ def critical_speed_from_eigenvalues(
 ) -> float:
     """The speed [m/s] where straight rolling stops having an unstable eigenvalue (u = 0).
 
-    Found by bisection on the eigenvalues themselves, independently of formula (18); a growth
-    rate below 1e-7 1/s counts as neutral (near v_crit the rate goes as sqrt(v_crit - v)).
+    Found by bisection on the eigenvalues themselves, independently of formula (18).
+    """
+    return stability_boundary(lambda v: max_growth_rate(v, p), lo, hi, tol)
+
+
+def stability_boundary(
+    growth_rate: Callable[[float], float], lo: float = 0.05, hi: float = 20.0, tol: float = 1e-12
+) -> float:
+    """The speed [m/s] in [lo, hi] where ``growth_rate(v)`` [1/s] stops being positive.
+
+    Bisection; a rate below 1e-7 1/s counts as neutral (near the boundary the rate of a
+    divergence goes as sqrt(v_crit - v), so this places it to about 1e-14 m/s).
     """
 
     def unstable(v: float) -> bool:
-        return max_growth_rate(v, p) > 1e-7
+        return growth_rate(v) > 1e-7
 
     if not unstable(lo) or unstable(hi):
         raise InvalidInputError(f"no stability change between {lo} and {hi} m/s")

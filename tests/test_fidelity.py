@@ -17,13 +17,13 @@ import numpy as np
 import pytest
 
 from analytic.equations import energy, pseudo_accelerations
+from analytic.locked import locked_slider_force
 from analytic.params import TABLE_1
 from tests.conftest import random_state
 from unicycle_mj.fidelity import (
     analytic_wobble,
     fidelity_study,
     format_table,
-    locked_slider_force,
     slider_model,
     sweep,
 )

@@ -16,7 +16,8 @@ d. `case_closed_loop`: the path controller on lane changes and circles off the p
    speeds, offsets, lengths and poles) against the targets max|d eps| <= 1 mm, max|d theta| <=
    1 mrad; plus one case that exceeds them at the default timestep, with its O(dt) convergence.
 e. `case_locked_slider`: the slider locked at r = 0 (a thin disc carrying a point mass at its
-   centre): its critical speed, derived from (11) with r_ddot = 0, against MuJoCo's.
+   centre): its critical speed, derived from (11) with r_ddot = 0 (`analytic.locked`), against
+   MuJoCo's (`unicycle_mj.model.locked_slider_model`).
 
 Identification (a, e and `unicycle_mj.stability`): MuJoCo is started from straight rolling with a
 small tilt and slider offset, with w3 = -2 phi_dot_* tilt so that the conserved quantity
@@ -37,7 +38,7 @@ import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from types import ModuleType, SimpleNamespace
+from types import SimpleNamespace
 from typing import Any
 
 import mujoco
@@ -45,7 +46,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
-from analytic.equations import contact_point, energy, kinematics, pseudo_accelerations
+from analytic.equations import contact_point, energy, pseudo_accelerations
 from analytic.equations import state_derivative as analytic_state_derivative
 from analytic.errors import InvalidInputError
 from analytic.linear import (
@@ -53,6 +54,14 @@ from analytic.linear import (
     critical_speed_from_eigenvalues,
     pitch_rate,
     state_matrices,
+)
+from analytic.locked import (
+    LOCKED_TILT_STATES,
+    lock_slider,
+    locked_critical_speed,
+    locked_critical_speed_from_eigenvalues,
+    locked_state_derivative,
+    locked_tilt_matrix,
 )
 from analytic.params import TABLE_1, Parameters
 from analytic.paths import Circle, LaneChange
@@ -62,14 +71,15 @@ from analytic.state import State
 from unicycle_mj.compare import compare
 from unicycle_mj.convergence import TARGETS, simulate_zoh
 from unicycle_mj.driver import run_pair
+from unicycle_mj.fidelity import full_layout, initial_data
 from unicycle_mj.model import (
     DEFAULT_SETTINGS,
     MujocoSettings,
-    build_spec,
     load_model,
+    locked_slider_model,
     settings_with,
 )
-from unicycle_mj.state import read_state, to_mujoco, write_state
+from unicycle_mj.state import read_state, write_state
 
 SAMPLE_DT = 0.01
 """Sampling of the open-loop runs [s] (a whole number of MuJoCo timesteps)."""
@@ -114,60 +124,6 @@ class OpenLoopRun:
     mujoco_energy: np.ndarray | None = None
 
 
-def locked_pseudo_accelerations(
-    x: State, p: Parameters, lib: ModuleType = np
-) -> tuple[Any, Any, Any, Any, Any]:
-    """(dw1, dw2, dw3, dsigma_r, u) of (11) with the slider locked at its place (r_ddot = 0).
-
-    (11) is affine in u, and r_dot = R w1 + sigma_r (10), so r_ddot = R dw1 + dsigma_r = 0 gives
-    the constraint force u [N] that replaces the control input; units as `pseudo_accelerations`.
-    """
-    a = pseudo_accelerations(x, 0.0, p, lib)
-    b = pseudo_accelerations(x, 1.0, p, lib)
-    R = p.radius
-    r_dd0 = R * a[0] + a[3]
-    r_dd_per_newton = R * (b[0] - a[0]) + (b[3] - a[3])
-    u = -r_dd0 / r_dd_per_newton
-    dw1, dw2, dw3, dsr = (ai + (bi - ai) * u for ai, bi in zip(a, b, strict=True))
-    return dw1, dw2, dw3, dsr, u
-
-
-def locked_state_derivative(x: State, p: Parameters, lib: ModuleType = np) -> State:
-    """Right-hand side of (11) with r locked (`locked_pseudo_accelerations`) as a `State`."""
-    dw1, dw2, dw3, dsr, _ = locked_pseudo_accelerations(x, p, lib)
-    return State(dw1, dw2, dw3, dsr, *kinematics(x, p, lib))
-
-
-def locked_tilt_matrix(speed: float, p: Parameters = TABLE_1) -> np.ndarray:
-    """A (3x3) of the locked straight-rolling dynamics in (w1, w3, tilt) at speed v [m/s].
-
-    From (17) with r = 0, sigma_r = -R w1 and u eliminated by r_ddot = 0:
-    dw1 = [phi_dot_* (6 m + 4 m0) w3 + 4 g (m + m0) tilt / R] / (5 m + 4 m0), dw3 = -2 phi_dot_* w1.
-    """
-    m, R, m0, g = p.disc_mass, p.radius, p.point_mass, p.gravity
-    w = pitch_rate(speed, p)
-    den = 5 * m + 4 * m0
-    return np.array(
-        [
-            [0.0, w * (6 * m + 4 * m0) / den, 4 * g * (m + m0) / (R * den)],
-            [-2.0 * w, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-        ]
-    )
-
-
-def locked_critical_speed(p: Parameters = TABLE_1) -> float:
-    """v_crit [m/s] with the slider locked at r = 0: sqrt(g R (m + m0) / (3 m + 2 m0)).
-
-    On w3 = -2 phi_dot_* tilt, `locked_tilt_matrix` gives tilt'' = [4 g (m + m0) / R -
-    2 phi_dot_*^2 (6 m + 4 m0)] tilt / (5 m + 4 m0), neutral at phi_dot_*^2 = g (m + m0) /
-    (R (3 m + 2 m0)). For m0 = 0 this is the thin disc's sqrt(g R / 3); (18) (free mass) gives
-    sqrt(g R / 2).
-    """
-    m, R, m0, g = p.disc_mass, p.radius, p.point_mass, p.gravity
-    return math.sqrt(g * R * (m + m0) / (3 * m + 2 * m0))
-
-
 def reduced_eigenvalues(speed: float, p: Parameters = TABLE_1, locked: bool = False) -> np.ndarray:
     """Eigenvalues [1/s] of the straight-rolling dynamics on w3 = -2 phi_dot_* tilt (u = 0).
 
@@ -177,26 +133,14 @@ def reduced_eigenvalues(speed: float, p: Parameters = TABLE_1, locked: bool = Fa
     """
     w = pitch_rate(speed, p)
     if locked:
-        a = locked_tilt_matrix(speed, p)
-        red = np.array([[a[0, 0], a[0, 2] - 2 * w * a[0, 1]], [a[2, 0], a[2, 2]]])
+        a, names, order = locked_tilt_matrix(speed, p), LOCKED_STATES, LOCKED_TILT_STATES
     else:
-        a, _, _ = state_matrices(w, p)
-        idx = [STATE_NAMES.index(n) for n in FREE_STATES]
-        red = a[np.ix_(idx, idx)].copy()
-        red[:, FREE_STATES.index("tilt")] += -2 * w * a[idx, STATE_NAMES.index("w3")]
+        a, names, order = state_matrices(w, p)[0], FREE_STATES, STATE_NAMES
+    idx = [order.index(n) for n in names]
+    red = a[np.ix_(idx, idx)].copy()
+    red[:, names.index("tilt")] += -2 * w * a[idx, order.index("w3")]
     ev = np.linalg.eigvals(red)
     return ev[np.lexsort((ev.imag, -ev.real))]
-
-
-def locked_model(p: Parameters = TABLE_1, settings: MujocoSettings = DEFAULT_SETTINGS) -> Any:
-    """The MuJoCo unicycle with the slide joint and motor removed (slider welded at r = 0).
-
-    Layout: qpos = [G (3), quat (4)], qvel = [v_G (3), omega_body (3)].
-    """
-    spec = build_spec(p, settings=settings)
-    spec.delete(spec.actuator("u"))
-    spec.delete(spec.joint("slider"))
-    return spec.compile()
 
 
 def mujoco_open_loop(
@@ -213,20 +157,23 @@ def mujoco_open_loop(
 ) -> OpenLoopRun:
     """Run MuJoCo from the analytic state ``x0`` with the constant force ``u`` [N] on the slider.
 
-    ``locked`` uses `locked_model` (x0 must have r = 0 and sigma_r = -R w1). Samples every
-    ``sample_dt`` [s] for ``duration`` [s], or until |tilt| > ``tilt_stop`` [rad].
+    ``locked`` uses the welded `locked_slider_model` (x0 must be on the lock,
+    `analytic.locked.lock_slider`). Samples every ``sample_dt`` [s] for ``duration`` [s], or
+    until |tilt| > ``tilt_stop`` [rad].
     """
-    m = locked_model(params, settings) if locked else load_model(params, settings=settings)
+    if locked:
+        m = locked_slider_model(params, settings=settings)
+    else:
+        m = load_model(params, settings=settings)
     if with_energy:
         m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
-    d = mujoco.MjData(m)
     if locked:
-        qpos, qvel = to_mujoco(x0, params)
-        d.qpos[:], d.qvel[:] = qpos[:7], qvel[:6]
+        d = initial_data(m, x0, params)
     else:
+        d = mujoco.MjData(m)
         write_state(d, x0, params)
         d.ctrl[0] = u
-    mujoco.mj_forward(m, d)
+        mujoco.mj_forward(m, d)
     n_sub = round(sample_dt / m.opt.timestep)
     if n_sub < 1 or abs(n_sub * m.opt.timestep - sample_dt) > 1e-9 * sample_dt:
         raise InvalidInputError(
@@ -238,12 +185,8 @@ def mujoco_open_loop(
     status = "ok"
     x = x0
     for k in range(n + 1):
-        src = (
-            SimpleNamespace(qpos=np.append(d.qpos, 0.0), qvel=np.append(d.qvel, 0.0))
-            if locked
-            else d
-        )
-        x = read_state(src, params, x)  # type: ignore[arg-type]
+        qpos, qvel = full_layout(m, d.qpos, d.qvel)
+        x = read_state(SimpleNamespace(qpos=qpos, qvel=qvel), params, x)  # type: ignore[arg-type]
         rows.append(x)
         if with_energy:
             mujoco.mj_energyPos(m, d)
@@ -431,7 +374,9 @@ def identify_straight_rolling(
     """
     w = pitch_rate(speed, params)
     d = perturbation
-    x0 = State(w2=w, w3=-2.0 * w * d, tilt=d, slider_pos=0.0 if locked else d)
+    x0 = State(w2=w, w3=-2.0 * w * d, tilt=d, slider_pos=d)
+    if locked:
+        x0 = lock_slider(x0, params)
     run = mujoco_open_loop(
         x0, duration, params=params, settings=settings, locked=locked, tilt_stop=TILT_STOP
     )
@@ -799,19 +744,12 @@ def case_closed_loop(quick: bool = False, workers: int | None = None) -> dict:
 def case_locked_slider(quick: bool = False, settings: MujocoSettings = DEFAULT_SETTINGS) -> dict:
     """Case e: slider locked at r = 0; critical speed [m/s] from MuJoCo vs `locked_critical_speed`.
 
-    Also the eigenvalue bisection of `locked_tilt_matrix` (checks the closed form) and (18) of the
-    free slider, which the locked disc must not reproduce.
+    Also the eigenvalue bisection of `locked_tilt_matrix`
+    (`analytic.locked.locked_critical_speed_from_eigenvalues`, checks the closed form) and (18) of
+    the free slider, which the locked disc must not reproduce.
     """
     p = TABLE_1
     crit = critical_speed_runs(LOCKED_SPEEDS, params=p, settings=settings, locked=True)
-
-    def unstable(v: float) -> bool:
-        return float(np.linalg.eigvals(locked_tilt_matrix(v, p)).real.max()) > 1e-7
-
-    lo, hi = 0.05, 20.0
-    while hi - lo > 1e-12:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if unstable(mid) else (lo, mid)
     rows = [
         {
             "speed": r["speed"],
@@ -826,7 +764,7 @@ def case_locked_slider(quick: bool = False, settings: MujocoSettings = DEFAULT_S
     return {
         "rows": rows,
         "critical_speed": crit["critical_speed"],
-        "critical_speed_bisection": 0.5 * (lo + hi),
+        "critical_speed_bisection": locked_critical_speed_from_eigenvalues(p),
         "critical_speed_free": p.critical_speed,
         "critical_speed_interpolated": crit["critical_speed_interpolated"],
         "critical_speed_mujoco": crit["critical_speed_mujoco"],

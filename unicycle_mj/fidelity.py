@@ -15,19 +15,16 @@ best values:
   the centre's speed and the loss of mechanical energy (MuJoCo's own kinetic + potential
   energy), over the whole run and from `SETTLE_TIME` on (after the contact has sunk in).
 * The wobble: 5 m/s with an initial tilt rate w1(0) = 0.5 rad/s and the slider locked at r = 0,
-  against the analytic model with the slider locked (`locked_slider_derivative`) over 3 s:
+  against the analytic model with the slider locked (`analytic.locked`) over 3 s:
   the largest tilt, yaw and contact-point errors at every MuJoCo step.
 
 The locked slider. In MuJoCo the slide joint is removed, so the point mass is welded to the
 wheel at G: an exact lock, which keeps the measurement on the contact (the alternative, a joint
-equality constraint, is itself soft; it is one extra row, ``lock = equality``). In the analytic
-model r = 0 for all t means r_dot = sigma_r + R w1 = 0 (10) and its derivative
-d sigma_r/dt + R dw1/dt = 0; the lock's constraint force is an internal force along the axle,
-which is exactly what u is in (11). Both dw1/dt and d sigma_r/dt are affine in u and dw2/dt,
-dw3/dt do not depend on u, so the u that keeps r fixed solves one linear equation,
-u = -c(0) / (c(1) - c(0)) with c(u) = d sigma_r/dt + R dw1/dt; then (11) is integrated with
-sigma_r(0) = -R w1(0). The result is the rigid rolling disc of mass m + m0 with the disc's
-inertia; its energy (`analytic.equations.energy`) is conserved to about 1e-11 J.
+equality constraint, is itself soft; it is one extra row, ``lock = equality``); both are
+`unicycle_mj.model.locked_slider_model`. The analytic model with the slider locked is
+`analytic.locked`: (11) with the axle force u that keeps r_ddot = 0, integrated from
+sigma_r(0) = -R w1(0); the rigid rolling disc of mass m + m0 with the disc's inertia, whose
+energy (`analytic.equations.energy`) is conserved to about 1e-11 J.
 
 Every function returns plain dicts of floats (SI units), ready for JSON; nothing prints.
 """
@@ -46,16 +43,14 @@ from mujoco import rollout
 from scipy.integrate import solve_ivp
 
 from analytic.equations import contact_point as analytic_contact_point
-from analytic.equations import kinematics, pseudo_accelerations
-from analytic.errors import InvalidInputError
+from analytic.locked import lock_slider, locked_state_derivative
 from analytic.params import TABLE_1, Parameters
 from analytic.state import N_STATE, State
 from unicycle_mj.model import (
-    ACTUATOR,
     DEFAULT_SETTINGS,
-    SLIDER,
     MujocoSettings,
-    build_spec,
+    load_model,
+    locked_slider_model,
     settings_with,
 )
 from unicycle_mj.simulate import WARNING_NAMES
@@ -153,30 +148,17 @@ AXIS_FIELD = {
 def slider_model(
     settings: MujocoSettings, params: Parameters = TABLE_1, lock: str | None = None
 ) -> mujoco.MjModel:
-    """The unicycle compiled with ``settings``, with the slider free (None) or locked at r = 0.
-
-    ``lock = "weld"`` deletes the slide joint and the motor (nq = 7, nv = 6: the point mass is
-    rigidly at G); ``lock = "equality"`` keeps them and adds a joint equality r = 0 with the
-    contact's solref and solimp (a soft lock, as every MuJoCo constraint).
-    """
-    spec = build_spec(params, None, settings)
-    if lock == "weld":
-        spec.delete(spec.actuator(ACTUATOR))
-        spec.delete(spec.joint(SLIDER))
-    elif lock == "equality":
-        eq = spec.add_equality(
-            type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=SLIDER
-        )
-        eq.solref = [settings.timeconst, settings.solref_dampratio]
-        eq.solimp = list(settings.solimp)
-    elif lock is not None:
-        raise InvalidInputError(f"lock = {lock!r} is invalid; expected None, 'weld' or 'equality'")
-    model = spec.compile()
+    """The unicycle compiled with ``settings``, with the slider free (None) or locked at r = 0
+    (``weld`` or ``equality``: `unicycle_mj.model.locked_slider_model`), energy enabled."""
+    if lock is None:
+        model = load_model(params, settings=settings)
+    else:
+        model = locked_slider_model(params, settings=settings, lock=lock)
     model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
     return model
 
 
-def _full(model: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray) -> tuple[Any, Any]:
+def full_layout(model: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray) -> tuple[Any, Any]:
     """(qpos (..., 8), qvel (..., 7)) of the full layout; a welded slider gets r = r_dot = 0."""
     if model.nq == 8:
         return qpos, qvel
@@ -184,7 +166,8 @@ def _full(model: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray) -> tuple[An
     return np.concatenate([qpos, pad], axis=-1), np.concatenate([qvel, pad], axis=-1)
 
 
-def _initial_data(model: mujoco.MjModel, x: State, params: Parameters) -> mujoco.MjData:
+def initial_data(model: mujoco.MjModel, x: State, params: Parameters) -> mujoco.MjData:
+    """MjData at the analytic state ``x`` (`to_mujoco`; a welded slider drops r), forwarded."""
     qpos, qvel = to_mujoco(x, params)
     data = mujoco.MjData(model)
     data.qpos[:] = qpos[: model.nq]
@@ -211,7 +194,7 @@ def run_rollouts(
     """
     n = round(duration / model.opt.timestep)
     size = mujoco.mj_stateSize(model, _STATE_SPEC)
-    datas = [_initial_data(model, x, params) for x in initial]
+    datas = [initial_data(model, x, params) for x in initial]
     s0 = np.empty((len(datas), size))
     for k, d in enumerate(datas):
         mujoco.mj_getState(model, d, s0[k], _STATE_SPEC)
@@ -237,7 +220,7 @@ def _split(model: mujoco.MjModel, traj: np.ndarray) -> tuple[np.ndarray, Any, An
     t = traj[:, 0]
     qpos = traj[:, 1 : 1 + model.nq]
     qvel = traj[:, 1 + model.nq : 1 + model.nq + model.nv]
-    return (t, *_full(model, qpos, qvel))
+    return (t, *full_layout(model, qpos, qvel))
 
 
 def _slip_speed(qpos: np.ndarray, qvel: np.ndarray, params: Parameters) -> np.ndarray:
@@ -298,28 +281,11 @@ def straight_metrics(
 
 
 # ----------------------------------------------------------------------------- analytic wobble
-def locked_slider_force(x: State, params: Parameters = TABLE_1) -> float:
-    """The axle force u [N] that keeps r_ddot = d sigma_r/dt + R dw1/dt = 0 in (11)."""
-
-    def c(u: float) -> float:
-        dw1, _, _, dsr = pseudo_accelerations(x, u, params, math)
-        return dsr + params.radius * dw1
-
-    c0 = c(0.0)
-    return -c0 / (c(1.0) - c0)
-
-
-def locked_slider_derivative(x: State, params: Parameters = TABLE_1) -> State:
-    """(11) with the slider locked: u = `locked_slider_force`, so r stays put if r_dot(0) = 0."""
-    u = locked_slider_force(x, params)
-    return State(*pseudo_accelerations(x, u, params, math), *kinematics(x, params, math))
-
-
 def wobble_initial_state(
     speed: float = WOBBLE_SPEED, tilt_rate: float = WOBBLE_TILT_RATE, params: Parameters = TABLE_1
 ) -> State:
-    """Upright at the origin, w2 = v / R, w1 = tilt_rate, r = 0, sigma_r = -R w1 (r_dot = 0)."""
-    return State(w1=tilt_rate, w2=speed / params.radius, sigma_r=-params.radius * tilt_rate)
+    """Upright at the origin, w2 = v / R, w1 = tilt_rate, on the lock (`lock_slider`)."""
+    return lock_slider(State(w1=tilt_rate, w2=speed / params.radius), params)
 
 
 def analytic_wobble(
@@ -331,7 +297,7 @@ def analytic_wobble(
     """The locked-slider analytic wobble as a function of time [s] -> `State` (dense DOP853)."""
     x0 = wobble_initial_state(speed, tilt_rate, params)
     sol = solve_ivp(
-        lambda _t, y: np.array(locked_slider_derivative(State(*y), params)),
+        lambda _t, y: np.array(locked_state_derivative(State(*y), params, math)),
         (0.0, duration),
         np.array(x0, dtype=float),
         method="DOP853",

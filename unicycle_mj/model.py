@@ -321,3 +321,36 @@ def _check_layout(model: mujoco.MjModel, mjcf_path: str | Path | None) -> None:
             f"MJCF file {str(path)!r}: expected exactly the wheel freejoint then the slide joint "
             f"(nq = 8, nv = 7, one actuator); got nq = {model.nq}, nv = {model.nv}, nu = {model.nu}"
         )
+
+
+LOCKS = ("weld", "equality")
+
+
+def locked_slider_model(
+    params: Parameters = TABLE_1,
+    mjcf_path: str | Path | None = None,
+    *,
+    settings: MujocoSettings = DEFAULT_SETTINGS,
+    lock: str = "weld",
+) -> mujoco.MjModel:
+    """Compile the unicycle with the slider locked at r = 0 (its equations: `analytic.locked`).
+
+    ``lock = "weld"`` deletes the slide joint and the motor, so the point mass is rigidly at G
+    (an exact lock): qpos = [G (3), quat (4)], qvel = [v_G (3), omega_body (3)], the first 7
+    and 6 entries of `load_model`'s layout, and no actuator. ``lock = "equality"`` keeps them
+    (`load_model`'s layout) and adds a joint equality r = 0 with the contact's solref and
+    solimp (a soft lock, as every MuJoCo constraint).
+    """
+    spec = build_spec(params, mjcf_path, settings)
+    if lock == "weld":
+        spec.delete(spec.actuator(ACTUATOR))
+        spec.delete(spec.joint(SLIDER))
+    elif lock == "equality":
+        eq = spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=SLIDER
+        )
+        eq.solref = [settings.timeconst, settings.solref_dampratio]
+        eq.solimp = list(settings.solimp)
+    else:
+        raise InvalidInputError(f"lock = {lock!r} is invalid; expected one of {LOCKS}")
+    return spec.compile()
