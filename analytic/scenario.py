@@ -57,6 +57,16 @@ class Scenario:
         require_positive_finite("tilt_limit", self.tilt_limit)
         if self.tilt_limit >= math.pi / 2:
             raise InvalidInputError(f"tilt_limit = {self.tilt_limit!r} rad; expected < pi/2")
+        if self.initial is not None:
+            for name, value in zip(State._fields, self.initial, strict=True):
+                try:
+                    ok = math.isfinite(float(value))
+                except (TypeError, ValueError):
+                    ok = False
+                if not ok:
+                    raise InvalidInputError(
+                        f"initial state {name} = {value!r} is invalid; expected a finite number"
+                    )
 
     @property
     def n_steps(self) -> int:

@@ -97,6 +97,16 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
                 kind, 0.0, f"the initial state is already past the {kind} limit", state_dict(y0)
             )
             return _trajectory(np.zeros(1), y0[:, None], ctrl, scenario, st)
+    with np.errstate(over="ignore", invalid="ignore"):
+        f0 = rhs(0.0, y0)
+    if not np.all(np.isfinite(f0)):  # scipy's step-size control would loop forever on NaN
+        st = Status(
+            "diverged",
+            0.0,
+            "the state derivative is not finite at t = 0 (initial state or control force)",
+            state_dict(y0),
+        )
+        return _trajectory(np.zeros(1), y0[:, None], ctrl, scenario, st)
     grid = scenario.time_grid()
     t_end = float(grid[-1])
     # Trial steps of an unstable run may overflow; the integrator rejects them, and a state that
@@ -123,15 +133,27 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
             else f"1 - kappa*eps fell to {PATH_FRAME_MARGIN} at t = {t_ev:.4f} s (path frame singular)"
         )
         status = Status(kind, t_ev, msg, state_dict(y_ev))
-    elif sol.status < 0 or not np.all(np.isfinite(sol.y)):
-        t_bad = float(sol.t[-1]) if len(sol.t) else 0.0
+    t, y = sol.t, sol.y
+    finite = np.all(np.isfinite(y), axis=0)
+    if not finite.all():  # keep the finite samples; the first bad one is the failure
+        k = int(np.argmin(finite))
+        t_bad = float(t[k])
         status = Status(
             "diverged",
             t_bad,
-            f"integration failed at t = {t_bad:.4f} s: {sol.message}",
-            state_dict(sol.y[:, -1]) if sol.y.size else None,
+            f"non-finite state at t = {t_bad:.4f} s",
+            state_dict(y[:, k]),
         )
-    return _trajectory(sol.t, sol.y, ctrl, scenario, status)
+        t, y = t[:k], y[:, :k]
+    elif sol.status < 0:
+        t_bad = float(t[-1]) if len(t) else 0.0
+        status = Status(
+            "diverged",
+            t_bad,
+            f"integration failed after t = {t_bad:.4f} s: {sol.message}",
+            state_dict(y[:, -1]) if y.size else state_dict(y0),
+        )
+    return _trajectory(t, y, ctrl, scenario, status)
 
 
 def _trajectory(

@@ -14,6 +14,12 @@ from typing import Any, NoReturn
 from analytic.errors import InvalidInputError, UnicycleError
 
 EXIT_USAGE = 2
+OUTPUT_POLICY = (
+    "Output files (--out, --json) are overwritten if they exist. Inputs and output paths are "
+    "checked before anything runs, so a rejected command leaves existing files untouched; a "
+    "run that fails after it ran (a lane change too sharp for the path frame, a viewer that "
+    "cannot start, --connect to nothing) still writes its JSON and .rrd, then exits 2."
+)
 
 
 # ----------------------------------------------------------------------------- parsing helpers
@@ -39,7 +45,9 @@ def _float(text: str) -> float:
 
 def add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--json", metavar="FILE|-", help="write the JSON report to FILE, or - for stdout"
+        "--json",
+        metavar="FILE|-",
+        help="write the JSON report to FILE (overwritten if it exists), or - for stdout",
     )
 
 
@@ -108,7 +116,36 @@ def check_json_target(target: str | None) -> None:
 
 def say(a: argparse.Namespace, text: str) -> None:
     """Human-readable output; goes to stderr when the JSON goes to stdout."""
-    print(text, file=sys.stderr if getattr(a, "json", None) == "-" else sys.stdout)
+    print(text, file=sys.stderr if getattr(a, "json", None) == "-" else sys.stdout, flush=True)
+
+
+TIMING_KEYS = ("runtime_s", "wall_time_s")
+"""Wall-clock figures in the studies' reports; the JSON keeps them under ``timing`` only."""
+
+
+def split_timing(report: dict) -> dict:
+    """A copy of ``report`` with every `TIMING_KEYS` entry moved to a top-level ``timing`` dict,
+    keyed by its JSON pointer (``/runtime_s``, ``/rows/3/wall_time_s``), so that everything
+    else in the JSON is bit-identical from run to run."""
+    timing: dict[str, Any] = {}
+
+    def strip(obj: Any, where: str) -> Any:
+        if isinstance(obj, dict):
+            out = {}
+            for k, v in obj.items():
+                if k in TIMING_KEYS:
+                    timing[f"{where}/{k}"] = v
+                else:
+                    out[k] = strip(v, f"{where}/{k}")
+            return out
+        if isinstance(obj, list | tuple):
+            return [strip(v, f"{where}/{i}") for i, v in enumerate(obj)]
+        return obj
+
+    out = strip(report, "")
+    if timing:
+        out["timing"] = timing
+    return out
 
 
 # ----------------------------------------------------------------------------- commands
@@ -171,7 +208,7 @@ def run_study(
         check_writable(out)
     report = study()
     say(a, text(report))
-    emit_json(report, a.json)
+    emit_json(split_timing(report), a.json)
     if out and log is not None:
         from unicycle_mj.rerun_log import file_recording
 
@@ -183,6 +220,12 @@ def run_study(
 
 def cmd_simulate(a: argparse.Namespace) -> int:
     scenario = scenario_from_args(a)
+    settings = mujoco_settings_from_args(a)  # a bad --dt fails whichever the model
+    if a.model == "analytic" and a.dt is not None:
+        raise InvalidInputError(
+            f"--dt {a.dt!r} is the MuJoCo timestep; the analytic model integrates adaptively "
+            "(expected --model mujoco, or no --dt)"
+        )
     check_json_target(a.json)
     if a.model == "analytic":
         from analytic.simulate import simulate
@@ -191,8 +234,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     else:
         from unicycle_mj.simulate import simulate as mj_simulate
 
-        traj = mj_simulate(scenario, settings=mujoco_settings_from_args(a))
-    report = traj.summary()
+        check_timestep([scenario], settings)
+        traj = mj_simulate(scenario, settings=settings)
+    report = {**traj.summary(), "warnings": traj.warnings}
     m = report["max_abs"]
     say(
         a,
@@ -204,7 +248,8 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         )
         + f"\n  u_max {fmt(report['u_max'])} N, max|eps| {fmt(m['lateral_error'])} m, "
         f"max|theta| {fmt(m['heading_error'])} rad, max|tilt| {fmt(m['tilt'])} rad, "
-        f"max|r| {fmt(m['slider_pos'])} m",
+        f"max|r| {fmt(m['slider_pos'])} m"
+        + "".join(f"\n  mujoco warning: {w}" for w in traj.warnings),
     )
     emit_json(report, a.json)
     require_path_frame(scenario, [traj])
@@ -213,15 +258,31 @@ def cmd_simulate(a: argparse.Namespace) -> int:
 
 def require_path_frame(scenario, trajectories) -> None:
     """A lane change too sharp for the path frame (1 - kappa*eps -> 0) is a bad input."""
+    err = path_frame_error(scenario, trajectories)
+    if err is not None:
+        raise err
+
+
+def path_frame_error(scenario, trajectories) -> InvalidInputError | None:
+    """The error of `require_path_frame`, or None."""
     for tr in trajectories:
         if tr.status.kind == "left_path":
             kmax = scenario.path.max_curvature
-            raise InvalidInputError(
+            return InvalidInputError(
                 f"the lane change (offset {getattr(scenario.path, 'offset', '?')} m, length "
                 f"{getattr(scenario.path, 'length', '?')} m, kmax {kmax:.4g} 1/m) is too sharp: on "
                 f"{tr.model}, 1 - kappa*eps reached 0 at t = {tr.status.time:.3f} s; expected a "
                 "longer lane change or a smaller offset"
             )
+    return None
+
+
+def check_timestep(scenarios, settings) -> None:
+    """Fail before any run unless the MuJoCo timestep divides every scenario's sample spacing."""
+    from unicycle_mj.simulate import steps_per_sample
+
+    for sc in scenarios:
+        steps_per_sample(sc, settings.timestep)
 
 
 def mujoco_settings_from_args(a: argparse.Namespace):
@@ -278,22 +339,32 @@ def cmd_compare(a: argparse.Namespace) -> int:
 
         check_writable(a.out)  # so does an output that cannot be written
     check_json_target(a.json)
+    if a.screenshot and not a.out:
+        raise InvalidInputError("--screenshot needs a recording: give --out FILE.rrd")
+    check_timestep(scenarios, settings)
     runs = [run_pair(sc, settings, a.mjcf) for sc in scenarios]
     report = {"runs": [r.report() for r in runs]}
     say(a, "\n\n".join(format_run(r) for r in runs))
     emit_json(report, a.json)
-    for r in runs:
-        require_path_frame(r.scenario, [r.analytic, r.mujoco])
-    if a.out or a.spawn or a.connect or a.serve:
-        from unicycle_mj.rerun_log import log_runs
+    from unicycle_mj.rerun_log import log_runs
 
-        log_runs(
+    for r in runs:
+        err = path_frame_error(r.scenario, [r.analytic, r.mujoco])
+        if err is not None:  # a bad input, but the recording shows what happened: keep it
+            if a.out:
+                log_runs(runs, a.out, mjcf_path=a.mjcf)
+                err = InvalidInputError(f"{err}; the recording was written to {a.out!r}")
+            raise err
+    logged = None
+    if a.out or a.spawn or a.connect or a.serve:
+        logged = log_runs(
             runs,
             a.out or None,
             spawn=a.spawn,
             connect_url=a.connect,
             serve=a.serve,
             host=a.host,
+            port=a.port,
             mjcf_path=a.mjcf,
         )
         if a.out:
@@ -301,11 +372,30 @@ def cmd_compare(a: argparse.Namespace) -> int:
     if a.screenshot:
         from unicycle_mj.rerun_log import screenshot
 
-        if not a.out:
-            raise InvalidInputError("--screenshot needs a recording: give --out FILE.rrd")
         screenshot(a.out, a.screenshot, size=(1920, 1080))
         say(a, f"screenshot written to {a.screenshot}")
+    if a.serve and logged is not None:
+        serve_until_stopped(a, logged)
     return 0
+
+
+def serve_until_stopped(a: argparse.Namespace, logged) -> None:
+    """Keep the gRPC server of ``logged`` (its recording) alive until SIGINT or SIGTERM."""
+    import signal
+    import threading
+
+    stop = threading.Event()
+    wanted = (signal.SIGINT, signal.SIGTERM)
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in wanted}
+    try:
+        say(a, f"serving {logged.serve_uri} on {a.host}:{a.port} until interrupted (Ctrl-C)")
+        while not stop.wait(0.2):
+            pass
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        logged.recording.disconnect()
+    say(a, "stopped serving")
 
 
 def format_run(run) -> str:
@@ -336,7 +426,7 @@ def cmd_fidelity(a: argparse.Namespace) -> int:
 
     report = fidelity_study(quick=a.quick)
     say(a, format_table(report))
-    emit_json(report, a.json)
+    emit_json(split_timing(report), a.json)
     return 0
 
 
@@ -351,6 +441,8 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     lengths = parse_range(a.lengths, "lengths")
     poles = parse_poles(a.poles) if a.poles else PAPER_POLES
     points = grid(speeds, offsets, lengths, a.lead_in)
+    settings = mujoco_settings_from_args(a)
+    check_timestep([pt.scenario(poles) for pt in points], settings)
     check_json_target(a.json)
     if a.out:
         from unicycle_mj.rerun_log import check_writable
@@ -366,7 +458,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     results = run_sweep(
         points,
         poles,
-        mujoco_settings_from_args(a),
+        settings,
         jobs=a.jobs,
         progress=lambda done, _total: bar.update(done - bar.n),
     )
@@ -408,7 +500,7 @@ class Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = Parser(prog="unicycle-mj", description=__doc__.splitlines()[0])
+    ap = Parser(prog="unicycle-mj", description=__doc__.splitlines()[0], epilog=OUTPUT_POLICY)
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("gains", help="pole-placement gains (26) at a speed")
@@ -424,13 +516,21 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_false",
         help="skip the MuJoCo runs (analytic eigenvalues only)",
     )
-    p.add_argument("--out", default="unicycle-stability.rrd", help="Rerun recording of the chart")
+    p.add_argument(
+        "--out",
+        default="unicycle-stability.rrd",
+        help="Rerun recording of the chart (default: unicycle-stability.rrd; overwritten)",
+    )
     add_json(p)
     p.set_defaults(func=cmd_stability)
 
     p = sub.add_parser("convergence", help="MuJoCo-analytic deviation as dt and solref shrink")
     p.add_argument("--quick", action="store_true", help="fewer levels (seconds, not a minute)")
-    p.add_argument("--out", default="unicycle-convergence.rrd", help="Rerun recording")
+    p.add_argument(
+        "--out",
+        default="unicycle-convergence.rrd",
+        help="Rerun recording (default: unicycle-convergence.rrd; overwritten)",
+    )
     add_json(p)
     p.set_defaults(func=cmd_convergence)
 
@@ -446,7 +546,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="one closed-loop lane change on one model")
     p.add_argument("--model", choices=("analytic", "mujoco"), default="analytic")
     add_scenario_args(p)
-    p.add_argument("--dt", type=_float, help="MuJoCo timestep [s]")
+    p.add_argument(
+        "--dt", type=_float, help="MuJoCo timestep [s] (--model mujoco; must divide 0.01 s)"
+    )
     add_json(p)
     p.set_defaults(func=cmd_simulate)
 
@@ -454,7 +556,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_json(p)
     p.set_defaults(func=cmd_audit)
 
-    p = sub.add_parser("compare", help="the main job: paired runs on both models, to Rerun")
+    p = sub.add_parser(
+        "compare", help="the main job: paired runs on both models, to Rerun", epilog=OUTPUT_POLICY
+    )
     add_scenario_args(p)
     p.add_argument("--dt", type=_float, help="MuJoCo timestep [s] (must divide 0.01 s)")
     p.add_argument("--mjcf", help="another MJCF model with the bodies wheel, slider and actuator u")
@@ -465,8 +569,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--spawn", action="store_true", help="start a Rerun viewer")
     p.add_argument("--connect", metavar="URL", help="stream to a running viewer (gRPC URL)")
-    p.add_argument("--serve", action="store_true", help="serve the recording over gRPC")
+    p.add_argument(
+        "--serve",
+        action="store_true",
+        help="serve the recording over gRPC until interrupted (Ctrl-C or SIGTERM: exit 0)",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address --serve binds (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=9876, help="port --serve binds (default 9876)")
     p.add_argument("--screenshot", metavar="FILE.png", help="headless viewer screenshot")
     add_json(p)
     p.set_defaults(func=cmd_compare)
@@ -480,7 +589,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=_float, help="MuJoCo timestep [s] (must divide 0.01 s)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    p.add_argument("--out", default="unicycle-sweep.rrd", help="Rerun recording of the map")
+    p.add_argument(
+        "--out",
+        default="unicycle-sweep.rrd",
+        help="Rerun recording of the map (default: unicycle-sweep.rrd; overwritten)",
+    )
     add_json(p)
     p.set_defaults(func=cmd_sweep)
 
@@ -497,13 +610,27 @@ def build_parser() -> argparse.ArgumentParser:
 EXTRA_COMMANDS: list[tuple[str, Callable[[argparse.ArgumentParser], None]]] = []
 
 
+def _negative_number(text: str) -> bool:
+    """'-inf', '-1e-3', '-nan': numbers argparse would take for options."""
+    if not text.startswith("-") or text.startswith("--"):
+        return False
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def join_option_values(argv: Sequence[str]) -> list[str]:
-    """'--poles -8,-8,...' -> '--poles=-8,-8,...': argparse reads a leading '-' as an option."""
+    """'--poles -8,-8,...' -> '--poles=-8,-8,...', '--radius -inf' -> '--radius=-inf': argparse
+    reads a leading '-' as an option (except for plain numbers such as -1)."""
     out: list[str] = []
     args = list(argv)
     i = 0
     while i < len(args):
-        if args[i] in ("--poles", "--speeds", "--offsets", "--lengths") and i + 1 < len(args):
+        lists = ("--poles", "--speeds", "--offsets", "--lengths")
+        option = args[i].startswith("--") and "=" not in args[i]
+        if option and i + 1 < len(args) and (args[i] in lists or _negative_number(args[i + 1])):
             out.append(f"{args[i]}={args[i + 1]}")
             i += 2
         else:

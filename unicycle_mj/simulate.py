@@ -9,6 +9,7 @@ state or a MuJoCo warning ends the run with a status, its time and the state.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from pathlib import Path
 
 import mujoco
@@ -55,13 +56,38 @@ def simulate(
     ``controller`` defaults to the paper's design at the scenario's speed and poles; pass
     ``model`` to reuse a compiled model (it must have been built with the scenario's params).
     """
-    p, path = scenario.params, scenario.path
+    p = scenario.params
     ctrl = controller or PathController.design(scenario.speed, scenario.poles, p)
     m = model if model is not None else load_model(p, mjcf_path, settings=settings)
     d = mujoco.MjData(m)
+    steps_per_sample(scenario, m.opt.timestep)  # a bad timestep fails before anything runs
+    with quiet_mujoco_warnings():
+        return _run(scenario, ctrl, m, d)
+
+
+@contextmanager
+def quiet_mujoco_warnings():
+    """MuJoCo's own warning printout (stderr, and MUJOCO_LOG.TXT in the working directory) off:
+    the warnings are counted in MjData.warning and reported with the trajectory instead."""
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(_ignore)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _ignore(_message: str) -> None:
+    pass
+
+
+def _run(
+    scenario: Scenario, ctrl: PathController, m: mujoco.MjModel, d: mujoco.MjData
+) -> Trajectory:
+    p, path = scenario.params, scenario.path
     n_sub = steps_per_sample(scenario, m.opt.timestep)
     n_samples = scenario.n_steps + 1
-
+    grid = scenario.time_grid()
     x = scenario.initial_state()
     write_state(d, x, p)
     mujoco.mj_forward(m, d)
@@ -84,11 +110,20 @@ def simulate(
                 rec[k] = (*x, *q, u, xp, yp)
                 qpos[k], qvel[k] = d.qpos, d.qvel
                 k_done = k + 1
-                status = _check(scenario, d, x, q, float(d.time))
+                status = _check(scenario, d, x, q, float(grid[k]))
                 if not status.ok or k == n_samples - 1:
                     break
             d.ctrl[0] = u
             mujoco.mj_step(m, d)
+            if d.warning.number.any():  # MuJoCo may have reset the state: report the one before
+                t = float(grid[k]) + j * m.opt.timestep
+                status = Status(
+                    "diverged",
+                    t,
+                    f"MuJoCo warning in the step from t = {t:.4f} s: {_warnings(d)}",
+                    _finite({**x._asdict(), **q._asdict()}),
+                )
+                break
         if not status.ok:
             break
     rec, qpos, qvel = rec[:k_done], qpos[:k_done], qvel[:k_done]
