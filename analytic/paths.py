@@ -56,7 +56,9 @@ def _finite(name: str, value: Any, expected: str = "a finite number") -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} = {value!r} is not a number; expected {expected}") from None
+        raise InvalidInputError(
+            f"{name} = {value!r} is not a number; expected {expected}"
+        ) from None
     if not math.isfinite(x):
         raise InvalidInputError(f"{name} = {value!r} is invalid; expected {expected}")
     return x
@@ -78,7 +80,9 @@ def _origin(value: Any) -> tuple[float, float]:
     try:
         x, y = value
     except (TypeError, ValueError):
-        raise InvalidInputError(f"origin = {value!r} is invalid; expected a pair (x, y) [m]") from None
+        raise InvalidInputError(
+            f"origin = {value!r} is invalid; expected a pair (x, y) [m]"
+        ) from None
     return _finite("origin x", x), _finite("origin y", y)
 
 
@@ -176,7 +180,11 @@ class Path(ABC):
         return s.reshape(ax.shape), eps.reshape(ax.shape)
 
     def path_state(
-        self, x: FloatOrArray, y: FloatOrArray, psi: FloatOrArray, s_hint: FloatOrArray | None = None
+        self,
+        x: FloatOrArray,
+        y: FloatOrArray,
+        psi: FloatOrArray,
+        s_hint: FloatOrArray | None = None,
     ) -> PathState:
         """PathState(s, eps, theta) of eq. (16) for the contact point (x, y) [m] and yaw psi [rad]."""
         s, eps = self.project(x, y, s_hint)
@@ -185,14 +193,22 @@ class Path(ABC):
     def locate(self, x: float, y: float, psi: float, s_hint: float | None = None) -> PathState:
         """`path_state` for one point: the fast path of control loops (no input validation).
 
-        (x, y) [m] is the contact point, ``psi`` the yaw [rad], ``s_hint`` the previous s [m].
+        (x, y) [m] is the contact point, ``psi`` the yaw [rad], ``s_hint`` a guess of s [m]
+        (the previous sample's s, or better an extrapolation of it).
         """
-        s, eps = self._project_scalar(x, y, s_hint)
-        return PathState(s, eps, wrap_angle(psi - self._frame_scalar(s)[2]))
+        s, eps, psi_des = self._locate_scalar(x, y, s_hint)
+        return PathState(s, eps, wrap_angle(psi - psi_des))
 
     # -- the projection machinery -------------------------------------------------------------
 
     def _project_scalar(self, px: float, py: float, hint: float | None) -> tuple[float, float]:
+        s, eps, _ = self._locate_scalar(px, py, hint)
+        return s, eps
+
+    def _locate_scalar(
+        self, px: float, py: float, hint: float | None
+    ) -> tuple[float, float, float]:
+        """(s, eps, psi_des(s)): Newton from ``hint``, else (or if it fails) the global search."""
         if hint is not None:
             s, tol = hint, NEWTON_TOL * (1.0 + abs(px) + abs(py))
             for _ in range(NEWTON_MAX_ITER):
@@ -201,10 +217,11 @@ class Path(ABC):
                 c, sn = math.cos(psi), math.sin(psi)
                 along, eps = dx * c + dy * sn, dy * c - dx * sn
                 if abs(along) <= tol:
-                    return s, eps
+                    return s, eps, psi  # psi is psi_des at the returned s: no extra evaluation
                 s += along / max(1.0 - kappa * eps, _MIN_DENOMINATOR)
         s_arr, eps_arr = self._project_array(np.array([px]), np.array([py]), None)
-        return float(s_arr[0]), float(eps_arr[0])
+        s = float(s_arr[0])
+        return s, float(eps_arr[0]), self._frame_scalar(s)[2]
 
     def _project_array(self, px: Array, py: Array, hint: Array | None) -> tuple[Array, Array]:
         if hint is None:
@@ -235,9 +252,7 @@ class Path(ABC):
             dx, dy = px - x0, py - y0
             c, sn = np.cos(psi), np.sin(psi)
             along, eps = dx * c + dy * sn, dy * c - dx * sn
-            done = (
-                (np.abs(along) <= tol) | ((s <= lo) & (along < 0)) | ((s >= hi) & (along > 0))
-            )
+            done = (np.abs(along) <= tol) | ((s <= lo) & (along < 0)) | ((s >= hi) & (along > 0))
             if done.all() or it == NEWTON_MAX_ITER:
                 break
             step = along / np.maximum(1.0 - kappa * eps, _MIN_DENOMINATOR)
@@ -274,6 +289,12 @@ class StraightLine(Path):
     def _frame_scalar(self, s: float) -> tuple[float, float, float, float]:
         x0, y0 = self.origin
         return x0 + s * math.cos(self.psi0), y0 + s * math.sin(self.psi0), self.psi0, 0.0
+
+    def _locate_scalar(
+        self, px: float, py: float, hint: float | None
+    ) -> tuple[float, float, float]:
+        s, eps = self._project_scalar(px, py, hint)
+        return s, eps, self.psi0
 
     def _project_scalar(self, px: float, py: float, hint: float | None) -> tuple[float, float]:
         dx, dy = px - self.origin[0], py - self.origin[1]
@@ -344,6 +365,12 @@ class Circle(Path):
         if hint is not None:
             s = s + lap * np.round((hint - s) / lap)
         return s, eps
+
+    def _locate_scalar(
+        self, px: float, py: float, hint: float | None
+    ) -> tuple[float, float, float]:
+        s, eps = self._project_scalar(px, py, hint)
+        return s, eps, self._frame_scalar(s)[2]
 
     def _project_scalar(self, px: float, py: float, hint: float | None) -> tuple[float, float]:
         s, eps = self._closed_form(px, py, hint)
@@ -431,15 +458,23 @@ class LaneChange(Path):
                 " m (otherwise the heading would exceed pi/2); lengthen it or reduce the offset"
             )
         a = brentq(
-            lambda a: _lane_change_ratio(a) - ratio, 0.0, 2.0 * math.pi,
-            xtol=1e-300, rtol=4.0 * np.finfo(float).eps, maxiter=200,
+            lambda a: _lane_change_ratio(a) - ratio,
+            0.0,
+            2.0 * math.pi,
+            xtol=1e-300,
+            rtol=4.0 * np.finfo(float).eps,
+            maxiter=200,
         )
         self.kmax = float(a) / self.length
         """Peak curvature [1/m]."""
         self.total_length = self.lead_in + self.length
         L0, Lc, k = self.lead_in, self.length, self.kmax
-        pieces = [(L0, 0.0, 0.0), (Lc / 4, 0.0, 4 * k / Lc), (Lc / 2, k, -4 * k / Lc),
-                  (Lc / 4, -k, 4 * k / Lc)]
+        pieces = [
+            (L0, 0.0, 0.0),
+            (Lc / 4, 0.0, 4 * k / Lc),
+            (Lc / 2, k, -4 * k / Lc),
+            (Lc / 4, -k, 4 * k / Lc),
+        ]
         self._pieces: list[_Clothoid] = []
         s0, z0, psi0 = 0.0, 0j, 0.0
         for n, k0, c in pieces:
@@ -457,7 +492,9 @@ class LaneChange(Path):
         self._grid_xy = (gx, gy)
 
     def __repr__(self) -> str:
-        return f"LaneChange(offset={self.offset!r}, length={self.length!r}, lead_in={self.lead_in!r})"
+        return (
+            f"LaneChange(offset={self.offset!r}, length={self.length!r}, lead_in={self.lead_in!r})"
+        )
 
     @staticmethod
     def max_offset(length: float) -> float:

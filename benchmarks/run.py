@@ -22,7 +22,7 @@ from pathlib import Path
 import mujoco
 
 from analytic.controller import PathController
-from analytic.presets import preset
+from analytic.presets import PRESETS, preset
 from analytic.simulate import simulate as simulate_analytic
 from analytic.state import State
 from unicycle_mj.driver import run_pair
@@ -58,10 +58,10 @@ def driver_step_rate() -> float:
     return n_steps / timed(lambda: simulate_mujoco(sc, ctrl, model=m))
 
 
-def logging_time(run, path: Path) -> float:
+def logging_time(runs: list, path: Path) -> float:
     from unicycle_mj.rerun_log import log_runs
 
-    return timed(lambda: log_runs([run], str(path)))
+    return timed(lambda: log_runs(runs, str(path)))
 
 
 def command_time(argv: list[str], cwd: str) -> float:
@@ -97,12 +97,15 @@ def main() -> int:
     out["analytic_vs_mujoco"] = statistics.median(ratios)
 
     with tempfile.TemporaryDirectory() as tmp:
-        ratios = []
-        for _ in range(n):
-            t_sim = timed(lambda: run_pair(sc))
-            run = run_pair(sc)
-            ratios.append(logging_time(run, Path(tmp) / "bench.rrd") / t_sim)
-        out["logging_vs_sim"] = statistics.median(ratios)
+        # the main job's paired runs (both presets), then the shortest one alone
+        for key, names in (("logging_vs_sim", PRESETS), ("logging_vs_sim_fast", [PRESET])):
+            ratios = []
+            for _ in range(n):
+                t0 = time.perf_counter()
+                runs = [run_pair(preset(name)) for name in names]
+                t_sim = time.perf_counter() - t0
+                ratios.append(logging_time(runs, Path(tmp) / "bench.rrd") / t_sim)
+            out[key] = statistics.median(ratios)
 
         exe = str(Path(sys.executable).with_name("unicycle-mj"))
         out["compare_s"] = statistics.median(
@@ -114,9 +117,9 @@ def main() -> int:
         ]
         out["import_s"] = statistics.median(i - b for i, b in zip(imp, base, strict=True))
 
-    points = grid([1.0, 2.0, 4.0, 5.0], [1.0], [10.0, 14.0])
+    points = grid([1.0, 2.0, 3.0, 4.0, 5.0], [0.5, 1.0], [10.0, 14.0])  # 20 paired runs
     speedups = []
-    for _ in range(max(1, n // 2)):
+    for _ in range(3):
         t1 = timed(lambda: run_sweep(points, jobs=1))
         t2 = timed(lambda: run_sweep(points, jobs=2))
         speedups.append(t1 / t2)

@@ -96,7 +96,9 @@ def _run(
     qpos = np.full((n_samples, m.nq), np.nan)
     qvel = np.full((n_samples, m.nv), np.nan)
     locate, force = path.locate, ctrl.force
-    s_hint: float | None = None
+    warnings = d.warning.number  # a view into MjData: held, so each check is one cheap call
+    s_hint: float | None = None  # next step's guess of s: linear extrapolation of the last two
+    s_last: float | None = None
     status = Status()
     k_done = 0
     for k in range(n_samples):
@@ -104,7 +106,8 @@ def _run(
             x = read_state(d, p, x)
             xp, yp = contact_point(x, p, math)
             q = locate(xp, yp, x.psi, s_hint)
-            s_hint = q.s
+            s_hint = q.s if s_last is None else 2.0 * q.s - s_last
+            s_last = q.s
             u = force(x, q)
             if j == 0:
                 rec[k] = (*x, *q, u, xp, yp)
@@ -115,7 +118,7 @@ def _run(
                     break
             d.ctrl[0] = u
             mujoco.mj_step(m, d)
-            if d.warning.number.any():  # MuJoCo may have reset the state: report the one before
+            if warnings.any():  # MuJoCo may have reset the state: report the one before
                 t = float(grid[k]) + j * m.opt.timestep
                 status = Status(
                     "diverged",

@@ -119,8 +119,10 @@ def run_sweep(
         return results  # type: ignore[return-value]
     own = executor is None
     ex = executor or ProcessPoolExecutor(max_workers=jobs)
+    # Longest runs first (simulated time): the last tasks are short, so no worker idles long.
+    order = sorted(range(len(points)), key=lambda i: -points[i].scenario(poles).t_end)
     try:
-        futures = {ex.submit(run_point, pt, poles, settings): i for i, pt in enumerate(points)}
+        futures = {ex.submit(run_point, points[i], poles, settings): i for i in order}
         for done, fut in enumerate(as_completed(futures), start=1):
             results[futures[fut]] = fut.result()
             if progress:
