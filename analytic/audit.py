@@ -105,6 +105,15 @@ def _compare(
     )
 
 
+def _matrix_row(
+    eq: str, name: str, pr: sp.Matrix, de: sp.Matrix, rng: np.random.Generator
+) -> AuditRow:
+    """One row for a whole printed matrix: worst entry residual, exact symbolic equality."""
+    worst = max(residual(pr[k], de[k], rng, 20) for k in range(len(pr)))
+    same = (pr - de).applyfunc(sp.simplify) == sp.zeros(*pr.shape)
+    return AuditRow(eq, name, worst, "correct" if same else "erratum")
+
+
 def _symbolic_params() -> SimpleNamespace:
     return SimpleNamespace(disc_mass=d.m, radius=d.R, point_mass=d.m0, gravity=d.g)
 
@@ -151,22 +160,8 @@ def paper_rows(rng: np.random.Generator) -> list[AuditRow]:
     a_p, b_p = printed.a_matrix(), printed.b_matrix()
     for (i, j), _ in sorted(printed.a_entries().items()):
         rows.append(_compare("(21)", f"A_{i},{j}", a_p[i - 1, j - 1], a_d[i - 1, j - 1], rng))
-    rows.append(
-        AuditRow(
-            "(20)",
-            "A: all 100 entries",
-            max(residual(a_p[k], a_d[k], rng, 20) for k in range(100)),
-            "correct" if (a_p - a_d).applyfunc(sp.simplify) == sp.zeros(10, 10) else "erratum",
-        )
-    )
-    rows.append(
-        AuditRow(
-            "(20)",
-            "B",
-            max(residual(b_p[k], b_d[k], rng, 20) for k in range(10)),
-            "correct" if (b_p - b_d).applyfunc(sp.simplify) == sp.zeros(10, 1) else "erratum",
-        )
-    )
+    rows.append(_matrix_row("(20)", "A: all 100 entries", a_p, a_d, rng))
+    rows.append(_matrix_row("(20)", "B", b_p, b_d, rng))
     rows.append(
         _compare(
             "(18)",

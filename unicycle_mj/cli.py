@@ -43,6 +43,14 @@ def _float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
+def add_out(p: argparse.ArgumentParser, default: str, what: str) -> None:
+    p.add_argument("--out", default=default, help=f"{what} (default: {default}; overwritten)")
+
+
+def add_dt(p: argparse.ArgumentParser, note: str = "") -> None:
+    p.add_argument("--dt", type=_float, help=f"MuJoCo timestep [s] ({note}must divide 0.01 s)")
+
+
 def add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--json",
@@ -516,21 +524,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_false",
         help="skip the MuJoCo runs (analytic eigenvalues only)",
     )
-    p.add_argument(
-        "--out",
-        default="unicycle-stability.rrd",
-        help="Rerun recording of the chart (default: unicycle-stability.rrd; overwritten)",
-    )
+    add_out(p, "unicycle-stability.rrd", "Rerun recording of the chart")
     add_json(p)
     p.set_defaults(func=cmd_stability)
 
     p = sub.add_parser("convergence", help="MuJoCo-analytic deviation as dt and solref shrink")
     p.add_argument("--quick", action="store_true", help="fewer levels (seconds, not a minute)")
-    p.add_argument(
-        "--out",
-        default="unicycle-convergence.rrd",
-        help="Rerun recording (default: unicycle-convergence.rrd; overwritten)",
-    )
+    add_out(p, "unicycle-convergence.rrd", "Rerun recording")
     add_json(p)
     p.set_defaults(func=cmd_convergence)
 
@@ -546,9 +546,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="one closed-loop lane change on one model")
     p.add_argument("--model", choices=("analytic", "mujoco"), default="analytic")
     add_scenario_args(p)
-    p.add_argument(
-        "--dt", type=_float, help="MuJoCo timestep [s] (--model mujoco; must divide 0.01 s)"
-    )
+    add_dt(p, "--model mujoco; ")
     add_json(p)
     p.set_defaults(func=cmd_simulate)
 
@@ -560,13 +558,9 @@ def build_parser() -> argparse.ArgumentParser:
         "compare", help="the main job: paired runs on both models, to Rerun", epilog=OUTPUT_POLICY
     )
     add_scenario_args(p)
-    p.add_argument("--dt", type=_float, help="MuJoCo timestep [s] (must divide 0.01 s)")
+    add_dt(p)
     p.add_argument("--mjcf", help="another MJCF model with the bodies wheel, slider and actuator u")
-    p.add_argument(
-        "--out",
-        default="unicycle-compare.rrd",
-        help="Rerun recording to write (default: unicycle-compare.rrd; overwritten)",
-    )
+    add_out(p, "unicycle-compare.rrd", "Rerun recording to write")
     p.add_argument("--spawn", action="store_true", help="start a Rerun viewer")
     p.add_argument("--connect", metavar="URL", help="stream to a running viewer (gRPC URL)")
     p.add_argument(
@@ -586,14 +580,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lengths", default="12", help="lengths Lc [m]: A:B:N or a,b,c (default 12)")
     p.add_argument("--lead-in", type=_float, help="straight lead-in L0 [m] (default 2)")
     p.add_argument("--poles", type=str, help="six closed-loop poles [1/s], comma-separated")
-    p.add_argument("--dt", type=_float, help="MuJoCo timestep [s] (must divide 0.01 s)")
+    add_dt(p)
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    p.add_argument(
-        "--out",
-        default="unicycle-sweep.rrd",
-        help="Rerun recording of the map (default: unicycle-sweep.rrd; overwritten)",
-    )
+    add_out(p, "unicycle-sweep.rrd", "Rerun recording of the map")
     add_json(p)
     p.set_defaults(func=cmd_sweep)
 
@@ -602,12 +592,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_json(p)
     p.set_defaults(func=cmd_fidelity)
 
-    for name, register in EXTRA_COMMANDS:
-        register(sub.add_parser(name))
     return ap
-
-
-EXTRA_COMMANDS: list[tuple[str, Callable[[argparse.ArgumentParser], None]]] = []
 
 
 def _negative_number(text: str) -> bool:
