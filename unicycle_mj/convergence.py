@@ -512,6 +512,15 @@ def format_convergence(report: dict) -> str:
     return "\n".join(lines)
 
 
+SWEEP_COLORS = {
+    "tied": (31, 119, 180),
+    "timeconst": (255, 127, 14),
+    "timestep": (44, 160, 44),
+    "half_thickness": (214, 39, 40),
+}
+"""One colour per sweep, the same in every view."""
+
+
 def log_convergence(report: dict, recording: Any) -> None:
     """Log the study to Rerun (`rr.RecordingStream` ``recording``).
 
@@ -520,6 +529,7 @@ def log_convergence(report: dict, recording: Any) -> None:
     timeline ``level`` (0 = coarsest).
     """
     import rerun as rr
+    import rerun.blueprint as rrb
 
     text = "```\n" + format_convergence(report) + "\n```"
     recording.log(
@@ -530,13 +540,33 @@ def log_convergence(report: dict, recording: Any) -> None:
             for s in SIGNALS:
                 path = f"convergence/{name}/{sweep}/{s}"
                 vals = np.array([r["deviation"][s] for r in sw["rows"]], dtype=float)
+                color = SWEEP_COLORS.get(sweep, (200, 200, 200))
                 recording.log(
-                    path,
-                    rr.SeriesPoints(names=f"log10 max|d {SHORT[s]}| [{UNITS[s]}]"),
-                    static=True,
+                    path, rr.SeriesPoints(names=sweep, colors=color, marker_sizes=5.0), static=True
                 )
                 recording.send_columns(
                     path,
                     indexes=[rr.TimeColumn("level", sequence=np.arange(len(vals)))],
                     columns=rr.Scalars.columns(scalars=np.log10(vals)),
                 )
+    tabs = []
+    for name in report["presets"]:
+        views = [
+            rrb.TimeSeriesView(
+                origin=f"convergence/{name}",
+                contents=[f"$origin/{sweep}/{sig}" for sweep in report["presets"][name]["sweeps"]],
+                name=f"log10 max|d {SHORT[sig]}| [{UNITS[sig]}] per level",
+            )
+            for sig in SIGNALS
+        ]
+        tabs.append(rrb.Grid(*views, name=name))
+    recording.send_blueprint(
+        rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Tabs(*tabs),
+                rrb.TextDocumentView(origin="convergence/table", name="table"),
+                column_shares=[3, 2],
+            ),
+            collapse_panels=True,
+        )
+    )

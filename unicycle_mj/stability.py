@@ -131,11 +131,13 @@ def log_stability(report: dict, recording: Any) -> None:
     the tilt-signal fit), the same under ``stability/imag``; ``stability/summary`` markdown text.
     """
     import rerun as rr
+    import rerun.blueprint as rrb
 
     an = report["analytic"]
     idx = [rr.TimeColumn(SPEED_TIMELINE, sequence=_mm_per_s(an["speeds"]))]
     for part in ("real", "imag"):
-        vals = np.asarray(an[part], dtype=float)
+        # lines are drawn through sorted values so that they stay continuous in speed
+        vals = np.sort(np.asarray(an[part], dtype=float), axis=1)[:, ::-1]
         for k in range(vals.shape[1]):
             path = f"stability/{part}/analytic/{k}"
             recording.log(
@@ -180,4 +182,18 @@ def log_stability(report: dict, recording: Any) -> None:
     text = "```\n" + format_stability(report) + "\n```"
     recording.log(
         "stability/summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True
+    )
+    x = "against speed [mm/s]: lines (17), points MuJoCo"
+    recording.send_blueprint(
+        rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Vertical(
+                    rrb.TimeSeriesView(origin="stability/real", name=f"Re lambda [1/s] {x}"),
+                    rrb.TimeSeriesView(origin="stability/imag", name=f"Im lambda [1/s] {x}"),
+                ),
+                rrb.TextDocumentView(origin="stability/summary", name="critical speeds"),
+                column_shares=[3, 2],
+            ),
+            collapse_panels=True,
+        )
     )
