@@ -106,7 +106,12 @@ def calibrate_length(speed: float, offset: float, u_target: float, lo: float, hi
     return brentq(lambda lc: u_max_for_length(speed, offset, lc) - u_target, lo, hi, xtol=1e-4)
 
 
+# Brackets [m] on which max|u|(Lc) falls monotonically through the target (below them the
+# fast lane change is so sharp that the loop nearly falls and max|u| is not monotonic).
+CALIBRATION_BRACKETS = {"paper-slow": (3.0, 8.0), "paper-fast": (10.0, 20.0)}
+
+
 if __name__ == "__main__":
     for n, pr in PRESETS.items():
-        lc = calibrate_length(pr.speed, pr.offset, pr.u_max_paper, 1.0, 200.0)
+        lc = calibrate_length(pr.speed, pr.offset, pr.u_max_paper, *CALIBRATION_BRACKETS[n])
         print(f"{n}: Lc = {lc:.4f} m, max|u| = {u_max_for_length(pr.speed, pr.offset, lc):.4f} N")

@@ -99,3 +99,13 @@ def test_scenario_from_options():
     assert isinstance(sc.path, LaneChange) and sc.path.lead_in == 1.0 and sc.speed == 2.0
     assert scenario_from_options(preset="paper-fast").name == "paper-fast"
     assert scenario_from_options(preset="paper-fast", speed=4.0).name == "custom"
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_preset_length_is_the_calibration(name):
+    """`python -m analytic.presets` reproduces the lengths fixed in PRESETS."""
+    from analytic.presets import CALIBRATION_BRACKETS, calibrate_length
+
+    pr = PRESETS[name]
+    lc = calibrate_length(pr.speed, pr.offset, pr.u_max_paper, *CALIBRATION_BRACKETS[name])
+    assert lc == pytest.approx(pr.length, abs=2e-4)
