@@ -32,6 +32,7 @@ from unicycle_mj.state import write_state
 from unicycle_mj.sweep import grid, run_sweep
 
 PRESET = "paper-fast"
+STARTUP_IMPORTS = "import unicycle_mj.cli, unicycle_mj.driver, unicycle_mj.rerun_log"
 
 
 def timed(fn: Callable[[], object]) -> float:
@@ -113,7 +114,9 @@ def main() -> int:
         )
         base = [command_time([sys.executable, "-c", "pass"], tmp) for _ in range(n)]
         imp = [
-            command_time([sys.executable, "-c", "import unicycle_mj.cli"], tmp) for _ in range(n)
+            # what `compare` imports before it runs anything (the CLI itself imports lazily)
+            command_time([sys.executable, "-c", STARTUP_IMPORTS], tmp)
+            for _ in range(n)
         ]
         out["import_s"] = statistics.median(i - b for i, b in zip(imp, base, strict=True))
 
