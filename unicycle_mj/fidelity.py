@@ -54,7 +54,7 @@ from unicycle_mj.model import (
     settings_with,
 )
 from unicycle_mj.simulate import WARNING_NAMES
-from unicycle_mj.state import contact_point, from_mujoco, rolling_residuals, to_mujoco
+from unicycle_mj.state import contact_point, from_mujoco, rolling_residuals, slip_speed, to_mujoco
 
 STRAIGHT_SPEEDS = (1.0, 5.0)
 """Speeds of the straight-rolling cases [m/s]: below and above v_crit = 1.213 m/s."""
@@ -223,11 +223,6 @@ def _split(model: mujoco.MjModel, traj: np.ndarray) -> tuple[np.ndarray, Any, An
     return (t, *full_layout(model, qpos, qvel))
 
 
-def _slip_speed(qpos: np.ndarray, qvel: np.ndarray, params: Parameters) -> np.ndarray:
-    slip = rolling_residuals(qpos, qvel, params).slip
-    return np.hypot(slip[:, 0], slip[:, 1])
-
-
 def _nan_metrics(keys: Sequence[str]) -> dict[str, float]:
     return dict.fromkeys(keys, math.nan)
 
@@ -254,7 +249,7 @@ def straight_metrics(
     loss while the contact first sinks in is excluded); max_tilt: largest |tilt| [rad].
     """
     t, qpos, qvel = _split(model, traj)
-    slip = _slip_speed(qpos, qvel, params)
+    slip = slip_speed(qpos, qvel, params)
     xp, yp = contact_point(qpos, params)
     x = from_mujoco(qpos, qvel, params)
     phi = np.unwrap(x.phi)
@@ -334,7 +329,7 @@ def wobble_metrics(
         "contact_err": float(dist.max()),
         "contact_err_end": float(dist[-1]),
         "tilt_amp": float(np.abs(xa.tilt).max()),
-        "slip_max": float(_slip_speed(qpos, qvel, params).max()),
+        "slip_max": float(slip_speed(qpos, qvel, params).max()),
     }
 
 

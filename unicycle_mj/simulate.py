@@ -23,7 +23,7 @@ from analytic.simulate import PATH_FRAME_MARGIN
 from analytic.state import PathState, State
 from analytic.trajectory import Status, Trajectory
 from unicycle_mj.model import DEFAULT_SETTINGS, MujocoSettings, load_model
-from unicycle_mj.state import read_state, rolling_residuals, write_state
+from unicycle_mj.state import read_state, slip_speed, write_state
 
 WARNING_NAMES = {int(w): n for n, w in mujoco.mjtWarning.__members__.items() if n != "mjNWARNING"}
 
@@ -130,7 +130,6 @@ def _run(
         if not status.ok:
             break
     rec, qpos, qvel = rec[:k_done], qpos[:k_done], qvel[:k_done]
-    slip = rolling_residuals(qpos, qvel, p).slip
     t = scenario.time_grid()[:k_done]
     warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
     return Trajectory(
@@ -141,7 +140,7 @@ def _run(
         rec[:, n_x + n_q],
         rec[:, n_x + n_q + 1 :],
         status,
-        extras={"slip_speed": np.hypot(slip[:, 0], slip[:, 1])},
+        extras={"slip_speed": slip_speed(qpos, qvel, p)},
         warnings=warn,
     )
 

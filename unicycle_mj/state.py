@@ -110,9 +110,18 @@ def to_mujoco(x: State, params: Parameters) -> tuple[np.ndarray, np.ndarray]:
     x2, y2, _ = _axle_frame(x.psi, tilt)
     w1, w2, w3 = (np.asarray(w, dtype=float) for w in (x.w1, x.w2, x.w3))
     cphi, sphi = np.cos(phi), np.sin(phi)
-    shape = np.broadcast_shapes(np.shape(x.x_G), np.shape(x.y_G), tilt.shape, phi.shape,
-                                w1.shape, w2.shape, w3.shape, np.shape(x.slider_pos),
-                                np.shape(x.sigma_r), np.shape(x.psi))
+    shape = np.broadcast_shapes(
+        np.shape(x.x_G),
+        np.shape(x.y_G),
+        tilt.shape,
+        phi.shape,
+        w1.shape,
+        w2.shape,
+        w3.shape,
+        np.shape(x.slider_pos),
+        np.shape(x.sigma_r),
+        np.shape(x.psi),
+    )
     qpos = np.empty(shape + (NQ,))
     qvel = np.empty(shape + (NV,))
     qpos[..., 0], qpos[..., 1], qpos[..., 2] = x.x_G, x.y_G, R * np.cos(tilt)
@@ -126,9 +135,7 @@ def to_mujoco(x: State, params: Parameters) -> tuple[np.ndarray, np.ndarray]:
     return qpos, qvel
 
 
-def from_mujoco(
-    qpos: Any, qvel: Any, params: Parameters, previous: State | None = None
-) -> State:
+def from_mujoco(qpos: Any, qvel: Any, params: Parameters, previous: State | None = None) -> State:
     """The analytic state (10)-(11) of MuJoCo's (qpos, qvel).
 
     psi and phi are in (-pi, pi], or, when ``previous`` is given, unwrapped to lie within pi of
@@ -170,6 +177,12 @@ def rolling_residuals(qpos: Any, qvel: Any, params: Parameters) -> RollingResidu
     omega = np.einsum("...ij,...j->...i", rot, qvel[..., 3:6])
     slip = qvel[..., 0:3] + np.cross(omega, -params.radius * z2)
     return RollingResiduals(slip=slip, height_error=qpos[..., 2] - params.radius * horiz)
+
+
+def slip_speed(qpos: Any, qvel: Any, params: Parameters) -> Any:
+    """Horizontal speed [m/s] of the material contact point (`rolling_residuals`' slip)."""
+    slip = rolling_residuals(qpos, qvel, params).slip
+    return np.hypot(slip[..., 0], slip[..., 1])
 
 
 def contact_point(qpos: Any, params: Parameters) -> tuple[Any, Any]:
@@ -222,13 +235,21 @@ def write_state(data: mujoco.MjData, x: State, params: Parameters) -> None:
     cx, sx = math.cos(tilt / 2), math.sin(tilt / 2)
     cy, sy = math.cos(phi / 2), math.sin(phi / 2)
     data.qpos[:] = (
-        xg, yg, R * ct,
-        cz * cx * cy - sz * sx * sy, cz * sx * cy - sz * cx * sy,
-        cz * cx * sy + sz * sx * cy, sz * cx * cy + cz * sx * sy,
+        xg,
+        yg,
+        R * ct,
+        cz * cx * cy - sz * sx * sy,
+        cz * sx * cy - sz * cx * sy,
+        cz * cx * sy + sz * sx * cy,
+        sz * cx * cy + cz * sx * sy,
         r,
     )
     data.qvel[:] = (
-        R * (w2 * cp + w1 * sp * ct), R * (w2 * sp - w1 * cp * ct), -R * w1 * st,
-        cf * w1 - sf * w3, w2, sf * w1 + cf * w3,
+        R * (w2 * cp + w1 * sp * ct),
+        R * (w2 * sp - w1 * cp * ct),
+        -R * w1 * st,
+        cf * w1 - sf * w3,
+        w2,
+        sf * w1 + cf * w3,
         sr + w1 * R,
     )
