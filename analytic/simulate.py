@@ -19,6 +19,7 @@ from analytic.equations import (
     path_frame_rates,
     state_derivative,
 )
+from analytic.params import Parameters
 from analytic.paths import Path
 from analytic.scenario import Scenario
 from analytic.state import N_PATH, N_STATE, PathState, State
@@ -31,16 +32,19 @@ PATH_FRAME_MARGIN = 0.05
 _P = N_STATE + N_PATH  # index of x_P' in the ODE state
 
 
-def initial_path_state(x: State, path: Path, scenario: Scenario) -> PathState:
-    """(s, eps, theta) of the initial contact point, by projection onto the path."""
-    xp, yp = contact_point(x, scenario.params)
-    s, eps = path.project(xp, yp)
-    return PathState(float(s), float(eps), float(wrap_angle(x.psi - path.heading(s))))
+def loop_start(scenario: Scenario) -> np.ndarray:
+    """The closed loop's start: the `State` of (11), then the `PathState` (s, eps, theta) of
+    (16) of its contact point, projected onto the path."""
+    x0 = scenario.initial_state()
+    xp, yp = contact_point(x0, scenario.params)
+    q0 = scenario.path.path_state(xp, yp, x0.psi)
+    return np.array([*x0, *q0], dtype=float)
 
 
-def wrap_angle(a):
-    """Angle wrapped to (-pi, pi] [rad]."""
-    return -((-np.asarray(a) + np.pi) % (2 * np.pi) - np.pi)
+def loop_rates(x: State, q: PathState, u: float, path: Path, p: Parameters) -> tuple:
+    """Time derivatives of (11) and (16) at the state ``x``, path state ``q``, force u [N]."""
+    kappa = float(path.curvature(q.s))
+    return (*state_derivative(x, u, p, math), *path_frame_rates(x, q, kappa, p, math))
 
 
 def state_dict(y: np.ndarray) -> dict[str, float]:
@@ -56,27 +60,15 @@ def simulate(scenario: Scenario, controller: PathController | None = None) -> Tr
     """
     p, path = scenario.params, scenario.path
     ctrl = controller or PathController.design(scenario.speed, scenario.poles, p)
-    x0 = scenario.initial_state()
     # ODE state: (11), then (16), then P' integrated from (14) as an independent route.
-    y0 = np.concatenate(
-        [
-            np.asarray(x0, dtype=float),
-            np.asarray(initial_path_state(x0, path, scenario), dtype=float),
-            np.asarray(contact_point(x0, p), dtype=float),
-        ]
-    )
+    start = loop_start(scenario)
+    y0 = np.concatenate([start, contact_point(State(*start[:N_STATE]), p)])
 
     def rhs(_t: float, y: np.ndarray) -> np.ndarray:
         x, q = State(*y[:N_STATE]), PathState(*y[N_STATE:_P])
         try:
             u = ctrl.force(x, q)
-            return np.array(
-                (
-                    *state_derivative(x, u, p, math),
-                    *path_frame_rates(x, q, float(path.curvature(q.s)), p, math),
-                    *contact_point_velocity(x, p, math),
-                )
-            )
+            return np.array((*loop_rates(x, q, u, path, p), *contact_point_velocity(x, p, math)))
         except (ValueError, ArithmeticError):
             # a trial step that overflowed (math.sin(inf), curvature(nan)): NaN makes the
             # integrator reject it; a run that truly diverges ends with status "diverged"

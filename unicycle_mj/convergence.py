@@ -36,11 +36,11 @@ from typing import Any
 import numpy as np
 
 from analytic.controller import PathController
-from analytic.equations import contact_point, path_frame_rates, state_derivative
+from analytic.equations import contact_point
 from analytic.errors import InvalidInputError
 from analytic.presets import preset
 from analytic.scenario import Scenario
-from analytic.simulate import initial_path_state
+from analytic.simulate import loop_rates, loop_start
 from analytic.simulate import simulate as simulate_analytic
 from analytic.state import N_STATE, PathState, State
 from analytic.trajectory import Status, Trajectory
@@ -161,13 +161,7 @@ def simulate_zoh(
     """
     p, path = scenario.params, scenario.path
     ctrl = controller or PathController.design(scenario.speed, scenario.poles, p)
-    x0 = scenario.initial_state()
-    y = np.concatenate(
-        [
-            np.asarray(x0, dtype=float),
-            np.asarray(initial_path_state(x0, path, scenario), dtype=float),
-        ]
-    )
+    y = loop_start(scenario)
     n_sub = steps_per_sample(scenario, timestep)
     k_rk = max(1, math.ceil(timestep / max_substep - 1e-9))
     h = timestep / k_rk
@@ -175,9 +169,7 @@ def simulate_zoh(
     rec = np.full((n, N_STATE + 3 + 1), np.nan)
 
     def f(y: np.ndarray, u: float) -> np.ndarray:
-        x, q = State(*y[:N_STATE]), PathState(*y[N_STATE:])
-        kappa = float(path.curvature(q.s))
-        return np.array((*state_derivative(x, u, p, math), *path_frame_rates(x, q, kappa, p, math)))
+        return np.array(loop_rates(State(*y[:N_STATE]), PathState(*y[N_STATE:]), u, path, p))
 
     status = Status()
     k_done = 0
