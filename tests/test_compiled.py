@@ -38,6 +38,10 @@ from unicycle_mj.sim.simulate import simulate
 REPO = Path(__file__).resolve().parent.parent
 PARITY = 1e-9
 """|compiled - Python| allowed on every recorded value (they do the same operations: 0 seen)."""
+REACTION_PARITY = 1e-13
+"""|C replay - ContactReader.replay| allowed on the contact force, relative to the largest of its
+series (at least 1 N): the same MuJoCo calls, the rotation summed in another order than numpy's
+(up to 1 ulp of the largest term seen, 2e-16; the normal force bit-identical)."""
 
 
 def test_the_library_builds_here():
@@ -120,6 +124,13 @@ def _same(a, b) -> None:
             w = b.status.state[k]
             assert (v is None and w is None) or abs(v - w) <= PARITY, k
     assert a.warnings == b.warnings
+    _same_reaction(a.reaction, b.reaction)
+
+
+def _same_reaction(a, b) -> None:
+    for u, v in zip(a, b, strict=True):
+        scale = max(1.0, float(np.nanmax(np.abs(u), initial=0.0)))
+        np.testing.assert_allclose(u, v, rtol=0, atol=REACTION_PARITY * scale)
 
 
 MODEL = load_model(preset("paper-slow").params, settings=DEFAULT_SETTINGS)
@@ -158,6 +169,27 @@ def test_falls_and_presets_agree(control):
         b = simulate(sc, ctrl, model=MODEL, loop="compiled")
         _same(a, b)
         assert a.status.kind == kind
+
+
+def test_the_c_replay_is_the_contact_readers():
+    """The compiled path's contact force (C) against `ContactReader.replay`, on the states of a
+    run pushed off ideal rolling with random forces (so that the reactions vary)."""
+    from unicycle_mj.sim.contact import ContactReader
+
+    sc = dataclasses.replace(preset("paper-fast"), duration=1.0)
+    tr = simulate(sc, model=MODEL, loop="compiled")
+    assert tr.status.ok and np.all(tr.reaction.normal[1:] > 0)
+    rng = np.random.default_rng(0)
+    from unicycle_mj.sim.state import to_mujoco
+
+    qpos, qvel = to_mujoco(tr.state, sc.params)
+    qvel = qvel + rng.normal(0.0, 0.05, qvel.shape)  # off the ideal rolling: the forces vary
+    u = tr.force + rng.normal(0.0, 5.0, tr.force.shape)
+    a = ContactReader(MODEL).replay(qpos, qvel, u)
+    b = compiled.replay_reactions(MODEL, qpos, qvel, u)
+    np.testing.assert_array_equal(a.normal, b.normal)
+    _same_reaction(a, b)
+    assert np.ptp(a.lateral) > 1.0
 
 
 # ----------------------------------------------------------------------------- fallbacks

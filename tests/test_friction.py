@@ -97,11 +97,16 @@ def test_contact_force_within_the_relative_targets(all_runs, name, mode):
 
 
 def test_recording_the_contact_force_leaves_the_trajectory_bit_identical(monkeypatch):
+    import unicycle_mj.sim.compiled as compiled
     import unicycle_mj.sim.contact as contact
+    from analytic.reaction import GroundReaction
 
     sc = dataclasses.replace(preset("paper-fast"), duration=1.0)
     with_force = simulate_mujoco(sc)
+    # both routes off: the Python one (per sample) and the compiled loop's C replay
     monkeypatch.setattr(contact.ContactReader, "sample", lambda self, data, u: (0.0, 0.0, 0.0))
+    monkeypatch.setattr(compiled, "replay_reactions",
+                        lambda m, qpos, qvel, u: GroundReaction(*np.zeros((3, len(u)))))
     without = simulate_mujoco(sc)
     for x, y in zip(with_force.state, without.state, strict=True):
         np.testing.assert_array_equal(x, y)

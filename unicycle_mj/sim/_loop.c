@@ -16,11 +16,11 @@
 
 #include <mujoco/mujoco.h>
 
-#define UCM_VERSION 2
+#define UCM_VERSION 3
 
 enum { UCM_CONTINUOUS = 0, UCM_HELD = 1 };
 enum { UCM_PATH_PIECES = 0, UCM_PATH_STRAIGHT = 1, UCM_PATH_CIRCLE = 2 };
-enum { UCM_OK = 0, UCM_WARNING = 1, UCM_CALLBACK_ERROR = 2 };
+enum { UCM_OK = 0, UCM_WARNING = 1, UCM_CALLBACK_ERROR = 2, UCM_FLAGGED = 3 };
 
 // one row of the piece table (analytic.paths._Clothoid): kappa = k0 + c u, u = s - s0;
 // P_NODES > 0: a nearly circular clothoid integrated by Gauss-Legendre quadrature from
@@ -66,6 +66,8 @@ typedef struct {
   double* rec_qpos;     // n_rows x nq
   double* rec_qvel;     // n_rows x nv
   double* rec_margin;   // n_rows: 1 - kappa(s) eps at each sample
+  double tilt_limit;    // a sample with |tilt| >= this is flagged (the run fell)
+  double frame_margin;  // ... and one with 1 - kappa(s) eps <= this (the path frame singular)
   // ---- loop state
   int row;              // the next row to record
   int have_x;           // x holds a previous state (for unwrapping psi, phi)
@@ -363,14 +365,19 @@ static int record(ucm_ctx* c) {
   r[N_X + N_Q + 2] = c->yp;
   memcpy(c->rec_qpos + (size_t)c->row * m->nq, d->qpos, m->nq * sizeof(double));
   memcpy(c->rec_qvel + (size_t)c->row * m->nv, d->qvel, m->nv * sizeof(double));
-  c->rec_margin[c->row] = 1.0 - c->kappa * c->q[1];
+  double margin = 1.0 - c->kappa * c->q[1];
+  c->rec_margin[c->row] = margin;
   c->row++;
-  return UCM_OK;
+  // what simulate._check tests, so that it builds its report only where one is due
+  int flagged = margin <= c->frame_margin || fabs(c->x[4]) >= c->tilt_limit || warned(d);
+  for (int i = 0; i < N_X + N_Q && !flagged; i++) flagged = !isfinite(r[i]);
+  return flagged ? UCM_FLAGGED : UCM_OK;
 }
 
 // Run n_steps MuJoCo steps under the law, then record the next sample (n_steps = 0: only
-// record). Returns UCM_OK, UCM_WARNING (MuJoCo warned in the step from pre_time; nothing
-// recorded) or UCM_CALLBACK_ERROR (the Python global projection failed).
+// record). Returns UCM_OK, UCM_FLAGGED (recorded, and the sample needs simulate._check: not
+// finite, off the path frame, fallen or MuJoCo warned), UCM_WARNING (MuJoCo warned in the step
+// from pre_time; nothing recorded) or UCM_CALLBACK_ERROR (the Python global projection failed).
 int ucm_advance(ucm_ctx* c, int n_steps) {
   const mjModel* m = c->m;
   mjData* d = c->d;
@@ -410,6 +417,55 @@ int ucm_advance(ucm_ctx* c, int n_steps) {
   active = previous_active;
   if (rc == UCM_OK) rc = record(c);
   return rc;
+}
+
+// ------------------------------------------------------------------------ the contact force
+
+// unicycle_mj.sim.contact.ContactReader.replay: the wheel-ground reaction (N, F_lon, F_lat) at
+// each of n recorded samples, each through mj_forward in d (a data of its own, warm-started
+// from the previous sample) with ctrl[0] = u[k]; no control callback, MuJoCo's warnings
+// counted in d only. ids: the geoms wheel_contact and ground, the body wheel.
+void ucm_replay(const mjModel* m, mjData* d, const double* qpos, const double* qvel,
+                const double* u, int n, int wheel_geom, int ground_geom, int wheel_body,
+                double* out) {
+  mjfGeneric previous_control = mjcb_control;
+  void (*previous_warning)(const char*) = mju_user_warning;
+  mjcb_control = NULL;
+  mju_user_warning = quiet;
+  for (int k = 0; k < n; k++) {
+    memcpy(d->qpos, qpos + (size_t)k * m->nq, m->nq * sizeof(double));
+    memcpy(d->qvel, qvel + (size_t)k * m->nv, m->nv * sizeof(double));
+    d->ctrl[0] = u[k];
+    mj_forward(m, d);
+    // world_force: frame^T f summed over the wheel-ground contacts, signed for the wheel
+    double total[3] = {0.0, 0.0, 0.0}, local[6];
+    for (int i = 0; i < d->ncon; i++) {
+      const mjContact* con = d->contact + i;
+      int g0 = con->geom[0], g1 = con->geom[1];
+      if (!((g0 == wheel_geom && g1 == ground_geom) || (g0 == ground_geom && g1 == wheel_geom)))
+        continue;
+      mj_contactForce(m, d, i, local);
+      const mjtNum* fr = con->frame;
+      for (int j = 0; j < 3; j++) {
+        double w = fr[j] * local[0] + fr[3 + j] * local[1] + fr[6 + j] * local[2];
+        total[j] += g1 == wheel_geom ? w : -w;
+      }
+    }
+    // reaction: the wheel frame's x1 = y2 x e_z / |..| and y1 = e_z x x1 (y2 the axle)
+    const mjtNum* xm = d->xmat + 9 * (size_t)wheel_body;
+    double y2x = xm[1], y2y = xm[4];
+    double x1x = y2y, x1y = -y2x;
+    double norm = sqrt(x1x * x1x + x1y * x1y);
+    x1x /= norm;
+    x1y /= norm;
+    double y1x = -x1y, y1y = x1x;
+    double* o = out + 3 * (size_t)k;
+    o[0] = total[2];
+    o[1] = total[0] * x1x + total[1] * x1y + total[2] * 0.0;
+    o[2] = total[0] * y1x + total[1] * y1y + total[2] * 0.0;
+  }
+  mjcb_control = previous_control;
+  mju_user_warning = previous_warning;
 }
 
 // ------------------------------------------------------------------------ test hooks

@@ -46,10 +46,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
-UCM_VERSION = 2
+UCM_VERSION = 3
 CONTINUOUS, HELD = 0, 1
 PATH_PIECES, PATH_STRAIGHT, PATH_CIRCLE = 0, 1, 2
-OK, WARNING, CALLBACK_ERROR = 0, 1, 2
+OK, WARNING, CALLBACK_ERROR, FLAGGED = 0, 1, 2, 3
 N_ROW = 16  # State (10), PathState (3), u, x_P', y_P'
 PIECE_FIELDS = 16
 N_GAUSS = 24
@@ -164,6 +164,8 @@ class _Ctx(ctypes.Structure):
         ("rec_qpos", _P),
         ("rec_qvel", _P),
         ("rec_margin", _P),
+        ("tilt_limit", ctypes.c_double),
+        ("frame_margin", ctypes.c_double),
         ("row", ctypes.c_int),
         ("have_x", ctypes.c_int),
         ("have_hint", ctypes.c_int),
@@ -300,6 +302,9 @@ def load() -> ctypes.CDLL | None:
         lib.ucm_locate.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
                                    ctypes.c_int, ctypes.c_double, _P]
         lib.ucm_locate.restype = ctypes.c_int
+        lib.ucm_replay.argtypes = [ctypes.c_void_p, ctypes.c_void_p, _P, _P, _P, ctypes.c_int,
+                                   ctypes.c_int, ctypes.c_int, ctypes.c_int, _P]
+        lib.ucm_replay.restype = None
         _LIB.fresnel = _fresnel_pointer()
         _LIB.lib = lib
     except (OSError, subprocess.SubprocessError, AttributeError) as e:
@@ -397,7 +402,9 @@ class CompiledLoop:
 
     ``rec`` (n, 16) receives (*State, *PathState, u, x_P', y_P') per sample; ``qpos``,
     ``qvel`` MuJoCo's state; ``margin`` 1 - kappa(s) eps. `advance` (n_steps) runs that many
-    steps and records the next row; `advance` (0) records the current state.
+    steps and records the next row; `advance` (0) records the current state. A recorded row
+    with |tilt| >= ``tilt_limit``, a margin <= ``frame_margin``, a non-finite State or
+    PathState, or a MuJoCo warning is flagged (`advance` returns FLAGGED) for the caller's check.
     """
 
     def __init__(
@@ -415,6 +422,8 @@ class CompiledLoop:
         qpos: np.ndarray,
         qvel: np.ndarray,
         margin: np.ndarray,
+        tilt_limit: float = math.inf,
+        frame_margin: float = -math.inf,
     ) -> None:
         lib = load()
         if lib is None:
@@ -432,15 +441,18 @@ class CompiledLoop:
         c.mode, c.hold_steps, c.actuator = mode, max(int(hold_steps), 1), actuator
         c.n_rows = rec.shape[0]
         c.radius = radius
+        c.tilt_limit, c.frame_margin = tilt_limit, frame_margin
         c.gains[:] = tuple(gains)
         c.rec, c.rec_qpos = rec.ctypes.data_as(_P), qpos.ctypes.data_as(_P)
         c.rec_qvel, c.rec_margin = qvel.ctypes.data_as(_P), margin.ctypes.data_as(_P)
         self.ctx = c
         self._ptr = ctypes.addressof(c)
         self._advance = lib.ucm_advance
+        self._lib, self._model = lib, model
 
     def advance(self, n_steps: int) -> int:
-        """Run ``n_steps`` steps and record the next row: OK, or WARNING (nothing recorded).
+        """Run ``n_steps`` steps and record the next row: OK, FLAGGED (recorded, to be
+        checked), or WARNING (nothing recorded).
 
         Raises whatever the global projection (Python) raised.
         """
@@ -448,6 +460,11 @@ class CompiledLoop:
         if rc == CALLBACK_ERROR:
             _raise(self._errors, "the compiled loop ran past its record arrays")
         return rc
+
+    def reactions(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> Any:
+        """`unicycle_mj.sim.contact.ContactReader.replay` in C: the same MuJoCo calls and
+        arithmetic, in a data of its own, without the loop's control callback."""
+        return replay_reactions(self._model, qpos, qvel, u)
 
     @property
     def rows(self) -> int:
@@ -466,6 +483,32 @@ class CompiledLoop:
     def last_evaluation(self) -> tuple[list[float], float]:
         """(the State of the last evaluation of the law, its s)."""
         return list(self.ctx.x), self.ctx.s1
+
+
+def replay_reactions(model: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray,
+                     u: np.ndarray) -> Any:
+    """`ContactReader.replay` (qpos (N, nq), qvel (N, nv), u (N,)) in C, as a GroundReaction.
+
+    Raises:
+        OSError: the compiled library is unavailable.
+    """
+    from analytic.reaction import GroundReaction
+    from unicycle_mj.sim.contact import ContactReader
+
+    lib = load()
+    if lib is None:
+        raise OSError(_LIB.reason)
+    n = len(u)
+    qp = np.ascontiguousarray(qpos, dtype=float).reshape(n, model.nq)
+    qv = np.ascontiguousarray(qvel, dtype=float).reshape(n, model.nv)
+    uu = np.ascontiguousarray(u, dtype=float)
+    ids = ContactReader(model)
+    data = mujoco.MjData(model)
+    out = np.full((n, 3), np.nan)
+    lib.ucm_replay(model._address, data._address, qp.ctypes.data_as(_P), qv.ctypes.data_as(_P),
+                   uu.ctypes.data_as(_P), n, ids.wheel_geom, ids.ground_geom, ids.wheel_body,
+                   out.ctypes.data_as(_P))
+    return GroundReaction(*out.T)
 
 
 def main() -> int:

@@ -33,6 +33,7 @@ from analytic.controllers import Controller, default_controller
 from analytic.equations import contact_point
 from analytic.errors import InvalidInputError
 from analytic.paths import wrap_scalar
+from analytic.reaction import GroundReaction
 from analytic.scenario import ControlMode, Scenario
 from analytic.simulate import PATH_FRAME_MARGIN
 from analytic.state import PathState, State
@@ -55,7 +56,7 @@ LOOPS = ("auto", "compiled", "python")
 cannot be built), or either one by name."""
 N_X, N_Q = len(State._fields), len(PathState._fields)
 _ONE_RUN = threading.Lock()
-OK, WARNING = compiled.OK, compiled.WARNING
+OK, WARNING, FLAGGED = compiled.OK, compiled.WARNING, compiled.FLAGGED
 
 
 def steps_per_sample(scenario: Scenario, timestep: float) -> int:
@@ -214,14 +215,20 @@ def _run(
     if stepper is None:
         stepper = _PythonLoop(scenario, ctrl, m, d, hold, actuator, out)
     status = Status()
+    last = n_samples - 1
     with stepper.running():
-        stepper.advance(0)
+        rc = stepper.advance(0)
         for k in range(n_samples):
-            t = float(grid[k])
-            status = _check(scenario, d, out.rec[k].tolist(), float(out.margin[k]), t)
-            if not status.ok or k == n_samples - 1:
+            # a sample is checked (its report built) only where the loop flagged it
+            if rc == FLAGGED:
+                row = out.rec[k].tolist()
+                status = _check(scenario, d, row, float(out.margin[k]), float(grid[k]))
+                if not status.ok:
+                    break
+            if k == last:
                 break
-            if stepper.advance(n_sub) == WARNING:
+            rc = stepper.advance(n_sub)
+            if rc == WARNING:
                 status = _warning_status(scenario, d, stepper)
                 break
     k_done = stepper.rows
@@ -229,7 +236,7 @@ def _run(
     warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
     # the contact force at each recorded sample, with the force applied there (after the run,
     # in a data of its own: the loop's control callback is not called again)
-    reaction = ContactReader(m).replay(qpos, qvel, rec[:, N_X + N_Q])
+    reaction = stepper.reactions(qpos, qvel, rec[:, N_X + N_Q])
     return Trajectory(
         "mujoco",
         grid[:k_done],
@@ -272,7 +279,8 @@ def _compiled(
     return compiled.CompiledLoop(
         m, d, table, lambda x, y: path._locate_scalar(x, y, None), gains,
         scenario.params.radius, compiled.HELD if scenario.control.held else compiled.CONTINUOUS,
-        hold, actuator, out.rec, out.qpos, out.qvel, out.margin,
+        hold, actuator, out.rec, out.qpos, out.qvel, out.margin, scenario.tilt_limit,
+        PATH_FRAME_MARGIN,
     )  # fmt: skip
 
 
@@ -297,6 +305,7 @@ class _PythonLoop:
     ) -> None:
         self.m, self.d, self.out, self.hold, self.actuator = m, d, out, hold, actuator
         self.held = scenario.control.held
+        self.tilt_limit = scenario.tilt_limit
         self.params, self.path = scenario.params, scenario.path
         self.force = ctrl.force
         self.rows = 0
@@ -334,7 +343,7 @@ class _PythonLoop:
             raise
         self.x, self.q, self.u, self.xp, self.yp = x, q, u, xp, yp
 
-    def _record(self) -> None:
+    def _record(self) -> bool:
         d, out, k = self.d, self.out, self.rows
         due = not self.held or self.step % self.hold == 0
         u_held = self.u
@@ -345,8 +354,17 @@ class _PythonLoop:
         q = self.q
         out.rec[k] = (*self.x, *q, self.u, self.xp, self.yp)  # type: ignore[misc]
         out.qpos[k], out.qvel[k] = d.qpos, d.qvel
-        out.margin[k] = 1.0 - self.path.curvature_scalar(q.s) * q.lateral_error
+        margin = 1.0 - self.path.curvature_scalar(q.s) * q.lateral_error
+        out.margin[k] = margin
         self.rows = k + 1
+        # a superset of what _check fails on (a finite sum that overflows flags too): _check
+        # builds the report
+        return (
+            margin <= PATH_FRAME_MARGIN
+            or abs(self.x.tilt) >= self.tilt_limit
+            or not math.isfinite(sum(self.x) + sum(q))
+            or any(d.warning.number.tolist())
+        )
 
     def _control(self, _m: Any, d: mujoco.MjData) -> None:
         """mjcb_control of the continuous mode: at every stage of the integrator."""
@@ -385,8 +403,11 @@ class _PythonLoop:
             self.step += 1
             if any(warnings.tolist()):
                 return WARNING
-        self._record()
-        return OK
+        return FLAGGED if self._record() else OK
+
+    def reactions(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> GroundReaction:
+        """The contact force at the recorded samples (`ContactReader.replay`)."""
+        return ContactReader(self.m).replay(qpos, qvel, u)
 
     def pre_step(self) -> tuple[list[float], list[float], float]:
         return self.pre
