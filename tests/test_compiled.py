@@ -38,10 +38,6 @@ from unicycle_mj.sim.simulate import simulate
 REPO = Path(__file__).resolve().parent.parent
 PARITY = 1e-9
 """|compiled - Python| allowed on every recorded value (they do the same operations: 0 seen)."""
-REACTION_PARITY = 1e-13
-"""|C replay - ContactReader.replay| allowed on the contact force, relative to the largest of its
-series (at least 1 N): the same MuJoCo calls, the rotation summed in another order than numpy's
-(up to 1 ulp of the largest term seen, 2e-16; the normal force bit-identical)."""
 
 
 def test_the_library_builds_here():
@@ -128,9 +124,10 @@ def _same(a, b) -> None:
 
 
 def _same_reaction(a, b) -> None:
+    """The C replay and `ContactReader.replay`: the same MuJoCo calls and float operations in
+    the same order, so the same bits."""
     for u, v in zip(a, b, strict=True):
-        scale = max(1.0, float(np.nanmax(np.abs(u), initial=0.0)))
-        np.testing.assert_allclose(u, v, rtol=0, atol=REACTION_PARITY * scale)
+        np.testing.assert_array_equal(u, v)
 
 
 MODEL = load_model(preset("paper-slow").params, settings=DEFAULT_SETTINGS)
@@ -187,7 +184,6 @@ def test_the_c_replay_is_the_contact_readers():
     u = tr.force + rng.normal(0.0, 5.0, tr.force.shape)
     a = ContactReader(MODEL).replay(qpos, qvel, u)
     b = compiled.replay_reactions(MODEL, qpos, qvel, u)
-    np.testing.assert_array_equal(a.normal, b.normal)
     _same_reaction(a, b)
     assert np.ptp(a.lateral) > 1.0
 

@@ -16,6 +16,8 @@ mj_forward at the state and control it is given.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -51,26 +53,41 @@ class ContactReader:
 
     def world_force(self, data: mujoco.MjData) -> np.ndarray:
         """The ground's force on the wheel [N], world frame, summed over wheel-ground contacts."""
-        total = np.zeros(3)
-        pair = {self.wheel_geom, self.ground_geom}
-        for i in range(data.ncon):
-            con = data.contact[i]
-            g0, g1 = int(con.geom[0]), int(con.geom[1])
-            if {g0, g1} != pair:
+        return np.array(self._world_force(data))
+
+    def _world_force(self, data: mujoco.MjData) -> tuple[float, float, float]:
+        # in float arithmetic, the order of ucm_replay in _loop.c (the compiled path's replay)
+        fx = fy = fz = 0.0
+        n = data.ncon
+        if not n:
+            return fx, fy, fz
+        wheel, ground, local = self.wheel_geom, self.ground_geom, self._local
+        geoms, frames = data.contact.geom.tolist(), data.contact.frame.tolist()
+        for i in range(n):
+            g0, g1 = geoms[i]
+            if not ((g0 == wheel and g1 == ground) or (g0 == ground and g1 == wheel)):
                 continue
-            mujoco.mj_contactForce(self.model, data, i, self._local)
-            world = con.frame.reshape(3, 3).T @ self._local[:3]
-            total += world if g1 == self.wheel_geom else -world
-        return total
+            mujoco.mj_contactForce(self.model, data, i, local)
+            f0, f1, f2 = local.tolist()[:3]
+            fr = frames[i]  # rows: normal, tangents; world = frame^T f
+            wx = fr[0] * f0 + fr[3] * f1 + fr[6] * f2
+            wy = fr[1] * f0 + fr[4] * f1 + fr[7] * f2
+            wz = fr[2] * f0 + fr[5] * f1 + fr[8] * f2
+            if g1 == wheel:
+                fx, fy, fz = fx + wx, fy + wy, fz + wz
+            else:
+                fx, fy, fz = fx + -wx, fy + -wy, fz + -wz
+        return fx, fy, fz
 
     def reaction(self, data: mujoco.MjData) -> GroundReaction:
         """`world_force` in the wheel frame: (N, F_lon, F_lat) [N] as floats."""
-        f = self.world_force(data)
-        y2 = data.xmat[self.wheel_body].reshape(3, 3)[:, 1]
-        x1 = np.array([y2[1], -y2[0], 0.0])  # y2 x e_z
-        x1 /= np.linalg.norm(x1)
-        y1 = np.array([-x1[1], x1[0], 0.0])  # e_z x x1
-        return GroundReaction(float(f[2]), float(f @ x1), float(f @ y1))
+        fx, fy, fz = self._world_force(data)
+        rot = data.xmat[self.wheel_body].tolist()  # row-major 3 x 3; the axle y2 is column 1
+        x1x, x1y = rot[4], -rot[1]  # y2 x e_z
+        norm = math.sqrt(x1x * x1x + x1y * x1y)
+        x1x, x1y = x1x / norm, x1y / norm
+        y1x, y1y = -x1y, x1x  # e_z x x1
+        return GroundReaction(fz, fx * x1x + fy * x1y + fz * 0.0, fx * y1x + fy * y1y + fz * 0.0)
 
     def replay(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> GroundReaction:
         """The reactions at recorded samples: qpos (N, nq), qvel (N, nv) and the force u (N,)
