@@ -251,14 +251,16 @@ class Path(ABC):
         """(s, eps, psi_des(s)): Newton from ``hint``, else (or if it fails) the global search."""
         if hint is not None:
             s, tol = hint, NEWTON_TOL * (1.0 + abs(px) + abs(py))
+            frame, cos, sin = self._frame_scalar, math.cos, math.sin  # looked up once
             for _ in range(NEWTON_MAX_ITER):
-                x0, y0, psi, kappa = self._frame_scalar(s)
+                x0, y0, psi, kappa = frame(s)
                 dx, dy = px - x0, py - y0
-                c, sn = math.cos(psi), math.sin(psi)
+                c, sn = cos(psi), sin(psi)
                 along, eps = dx * c + dy * sn, dy * c - dx * sn
                 if abs(along) <= tol:
                     return s, eps, psi  # psi is psi_des at the returned s: no extra evaluation
-                s += along / max(1.0 - kappa * eps, _MIN_DENOMINATOR)
+                den = 1.0 - kappa * eps  # max(den, _MIN_DENOMINATOR), without the call
+                s += along / (_MIN_DENOMINATOR if _MIN_DENOMINATOR > den else den)
         s_arr, eps_arr = self._project_array(np.array([px]), np.array([py]), None)
         s = float(s_arr[0])
         return s, float(eps_arr[0]), self._frame_scalar(s)[2]
@@ -563,11 +565,13 @@ class _Piecewise:
     _pieces: list[_Clothoid]
 
     def _frame_scalar(self, s: float) -> tuple[float, float, float, float]:
-        seg = self._pieces[max(bisect.bisect_right(self._starts, s) - 1, 0)]
+        i = bisect.bisect_right(self._starts, s) - 1
+        seg = self._pieces[0 if 0 > i else i]  # max(i, 0), without the call
         return seg.evaluate_scalar(s - seg.s0)
 
     def curvature_scalar(self, s: float) -> float:
-        seg = self._pieces[max(bisect.bisect_right(self._starts, s) - 1, 0)]
+        i = bisect.bisect_right(self._starts, s) - 1
+        seg = self._pieces[0 if 0 > i else i]
         return seg.k0 + seg.c * (s - seg.s0)
 
     def piece_table(self) -> tuple[list[float], list[_Clothoid]]:

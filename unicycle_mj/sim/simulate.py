@@ -56,6 +56,7 @@ LOOPS = ("auto", "compiled", "python")
 cannot be built), or either one by name."""
 N_X, N_Q = len(State._fields), len(PathState._fields)
 _ONE_RUN = threading.Lock()
+_tuple_new = tuple.__new__
 OK, WARNING, FLAGGED = compiled.OK, compiled.WARNING, compiled.FLAGGED
 
 
@@ -307,6 +308,7 @@ class _PythonLoop:
         self.held = scenario.control.held
         self.tilt_limit = scenario.tilt_limit
         self.params, self.path = scenario.params, scenario.path
+        self.radius, self.locate = scenario.params.radius, scenario.path._locate_scalar
         self.force = ctrl.force
         self.rows = 0
         self.step = 0
@@ -320,7 +322,7 @@ class _PythonLoop:
 
     # the law at one state: the same operations as evaluate() in _loop.c
     def evaluate(self, qp: list[float], qv: list[float], t: float) -> None:
-        x = state_from_lists(qp, qv, self.params.radius, self.x)
+        x = state_from_lists(qp, qv, self.radius, self.x)
         xp, yp = contact_point(x, self.params, math)
         h = self.hint
         if len(h) == 4:
@@ -328,14 +330,15 @@ class _PythonLoop:
             hint: float | None = s1 + (t - t1) * (s1 - s0) / (t1 - t0)
         else:
             hint = h[1] if h else None
-        s, eps, psi_des = self.path._locate_scalar(xp, yp, hint)
+        s, eps, psi_des = self.locate(xp, yp, hint)
         if not h:
             self.hint = [t, s]
         elif t > h[0]:
             self.hint = [t, s, h[0], h[1]]
         else:
             h[1] = s
-        q = PathState(s, eps, wrap_scalar(x.psi - psi_des))
+        # tuple.__new__: the PathState itself, without NamedTuple's keyword-default constructor
+        q = _tuple_new(PathState, (s, eps, wrap_scalar(x.psi - psi_des)))
         try:
             u = self.force(x, q)
         except Exception as e:
@@ -391,18 +394,21 @@ class _PythonLoop:
         m, d = self.m, self.d
         qpos, qvel, ctrl, warnings = d.qpos, d.qvel, d.ctrl, d.warning.number
         step, a, hold, held = mujoco.mj_step, self.actuator, self.hold, self.held
+        k = self.step  # a local in the loop, written back
         for _ in range(n_steps):
             qp, qv, t = qpos.tolist(), qvel.tolist(), d.time
             if held:
-                if self.step % hold == 0 and not self.cached:
+                if k % hold == 0 and not self.cached:
                     self.evaluate(qp, qv, t)
                 self.cached = False
                 ctrl[a] = self.u
-            self.pre = (qp, qv, t)
             step(m, d)
-            self.step += 1
+            k += 1
             if any(warnings.tolist()):
+                self.step, self.pre = k, (qp, qv, t)
                 return WARNING
+        if n_steps:
+            self.step, self.pre = k, (qp, qv, t)
         return FLAGGED if self._record() else OK
 
     def reactions(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> GroundReaction:

@@ -215,19 +215,29 @@ def state_from_lists(
     y2z = 2 * (qy * qz + w * qx) / n2
     r20, r22 = 2 * (qx * qz - w * qy) / n2, 1 - 2 * (qx * qx + qy * qy) / n2
     # |horizontal part of the axle| by sqrt, not math.hypot: C's hypot rounds differently
-    psi, tilt = math.atan2(-y2x, y2y), math.atan2(y2z, math.sqrt(y2x * y2x + y2y * y2y))
-    phi = math.atan2(-r20, r22)
-    if previous is not None:
-        psi = _unwrap_scalar(psi, float(previous.psi))
-        phi = _unwrap_scalar(phi, float(previous.phi))
+    atan2 = math.atan2
+    psi, tilt = atan2(-y2x, y2y), atan2(y2z, math.sqrt(y2x * y2x + y2y * y2y))
+    phi = atan2(-r20, r22)
+    if previous is not None:  # _unwrap_scalar, inline (the per-evaluation fast path)
+        ref = float(previous.psi)
+        psi = ref + (psi - ref + _PI) % _TWO_PI - _PI
+        ref = float(previous.phi)
+        phi = ref + (phi - ref + _PI) % _TWO_PI - _PI
     c, s = math.cos(phi), math.sin(phi)
     ox, oy, oz = qv[3:6]
     w1 = c * ox + s * oz
-    return State(w1, oy, c * oz - s * ox, qv[6] - w1 * radius, tilt, qp[7], psi, phi, qp[0], qp[1])
+    # tuple.__new__: the State itself, without NamedTuple's keyword-default constructor (~2x)
+    return _tuple_new(
+        State, (w1, oy, c * oz - s * ox, qv[6] - w1 * radius, tilt, qp[7], psi, phi, qp[0], qp[1])
+    )
+
+
+_PI, _TWO_PI = math.pi, 2 * math.pi
+_tuple_new = tuple.__new__
 
 
 def _unwrap_scalar(angle: float, reference: float) -> float:
-    return reference + (angle - reference + math.pi) % (2 * math.pi) - math.pi
+    return reference + (angle - reference + _PI) % _TWO_PI - _PI
 
 
 def write_state(data: mujoco.MjData, x: State, params: Parameters) -> None:
