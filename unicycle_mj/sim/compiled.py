@@ -8,9 +8,18 @@ call back into `Path._locate_scalar`), the linear law u = -K y (23) and ``mj_ste
 continuous mode the law is evaluated at every stage of RK4 (MuJoCo calls ``mjcb_control`` in
 each ``mj_forwardSkip``); in held mode every ``hold_steps`` steps.
 
+The C code also flags a recorded sample that needs the caller's check (not finite, off the
+path frame, fallen, MuJoCo warned), so that Python builds a report only there, and replays the
+contact force at the recorded samples after the run (`replay_reactions`: the calls and the
+float operations of `unicycle_mj.sim.contact.ContactReader.replay`, the same bits).
+
 Why C through ctypes: one small source file, no new dependency (a C compiler, which every
-platform that builds MuJoCo's Python wheels has), 0.86-0.90 of MuJoCo's raw step rate; numba
-reached about the same but costs ~0.25 s per process start and 64 MB of dependencies.
+platform that builds MuJoCo's Python wheels has); numba reached about the same speed but costs
+~0.25 s per process start and 64 MB of dependencies. The law in C costs ~0.15 us per evaluation
+(perf: 1.65 Newton iterations and 0.8 Fresnel calls per evaluation on paper-fast), ~3 % of a
+continuous run; most of what separates a run from ``benchmarks/run.py``'s raw step rate is
+MuJoCo's own work on the controlled trajectory: the same forces applied open loop
+(``mj_step`` with ctrl set per sample) reach only ~0.85-0.89 of that rate.
 
 The library is built at first use into a cache directory (``$UNICYCLE_MJ_CACHE``, else
 ``$XDG_CACHE_HOME/unicycle-mj`` or ``~/.cache/unicycle-mj``) against the headers and the
