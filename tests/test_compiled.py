@@ -178,7 +178,7 @@ def test_without_a_compiler_the_python_loop_runs_and_says_so_once(monkeypatch, t
     monkeypatch.setenv("UNICYCLE_MJ_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv("CC", "no-such-compiler")
     monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang either
-    monkeypatch.setattr(compiled.sysconfig, "get_config_var", lambda name: None)
+    monkeypatch.setattr("sysconfig.get_config_var", lambda name: None)
     sc = dataclasses.replace(preset("paper-fast"), duration=0.3)
     with pytest.warns(compiled.CompiledLoopUnavailable, match="no C compiler") as caught:
         a = simulate(sc, model=MODEL)

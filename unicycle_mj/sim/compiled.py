@@ -28,14 +28,9 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import hashlib
 import math
-import os
-import shutil
 import subprocess
 import sys
-import sysconfig
-import tempfile
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -45,6 +40,8 @@ from typing import Any
 
 import mujoco
 import numpy as np
+
+from analytic import native
 
 UCM_VERSION = 2
 CONTINUOUS, HELD = 0, 1
@@ -204,12 +201,8 @@ def source_path() -> FilePath:
 
 
 def cache_dir() -> FilePath:
-    """Where the built library is kept (created if needed)."""
-    env = os.environ.get("UNICYCLE_MJ_CACHE")
-    if env:
-        return FilePath(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return FilePath(base) / "unicycle-mj"
+    """Where the built library is kept (`analytic.native.cache_dir`)."""
+    return native.cache_dir()
 
 
 def _mujoco_library() -> FilePath:
@@ -221,48 +214,31 @@ def _mujoco_library() -> FilePath:
 
 
 def _compiler() -> str:
-    for name in (os.environ.get("CC"), sysconfig.get_config_var("CC"), "cc", "gcc", "clang"):
-        if name:
-            exe = shutil.which(name.split()[0])
-            if exe:
-                return exe
-    raise OSError("no C compiler found (set CC, or install cc/gcc/clang)")
+    return native.compiler()
 
 
 def library_path() -> FilePath:
     """The cached library's file name for this source, mujoco and compiler (not built)."""
-    src = source_path().read_bytes()
-    key = hashlib.sha256()
-    for part in (src, str(UCM_VERSION), mujoco.__version__, str(_mujoco_library()),
-                 _compiler(), sysconfig.get_platform(), " ".join(_CFLAGS)):
-        key.update(part.encode() if isinstance(part, str) else part)
-    suffix = ".dylib" if sys.platform == "darwin" else ".so"
-    return cache_dir() / f"_loop-{key.hexdigest()[:16]}{suffix}"
+    return native.library_path(
+        "_loop",
+        source_path().read_bytes(),
+        (str(UCM_VERSION), mujoco.__version__, str(_mujoco_library())),
+        _CFLAGS,
+    )
 
 
 def build(force: bool = False) -> FilePath:
-    """Compile _loop.c into the cache (atomically: a temp file beside it, then rename)."""
-    target = library_path()
-    if target.exists() and not force:
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
+    """Compile _loop.c into the cache (atomically: `analytic.native.build`)."""
     mj = _mujoco_library()
     include = FilePath(mujoco.__file__).parent / "include"
-    fd, tmp = tempfile.mkstemp(prefix=target.stem, suffix=target.suffix, dir=target.parent)
-    os.close(fd)
-    cmd = [_compiler(), *_CFLAGS, f"-I{include}", str(source_path()), "-o", tmp, str(mj),
-           f"-Wl,-rpath,{mj.parent}", "-lm"]
-    if sys.platform == "darwin":
-        cmd[cmd.index("-shared")] = "-dynamiclib"
-    try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-        if r.returncode != 0:
-            raise OSError(f"{' '.join(cmd)} failed: {r.stderr.strip()[-2000:]}")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
+    return native.build(
+        library_path(),
+        source_path(),
+        _CFLAGS,
+        before=(f"-I{include}",),
+        after=(str(mj), f"-Wl,-rpath,{mj.parent}", "-lm"),
+        force=force,
+    )
 
 
 def _fresnel_pointer() -> int:
