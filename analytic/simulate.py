@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
+from analytic import compiled
 from analytic.controllers import Controller, default_controller
 from analytic.equations import (
     contact_point,
@@ -21,6 +23,7 @@ from analytic.equations import (
     path_frame_rates,
     state_derivative,
 )
+from analytic.errors import InvalidInputError
 from analytic.params import Parameters
 from analytic.paths import Path
 from analytic.reaction import trajectory_reaction
@@ -61,8 +64,16 @@ StateRates = Callable[[State, float], "tuple[float, ...] | list[float]"]
 """The right-hand side of the state (x, u) -> the ten derivatives of `State`'s fields."""
 
 
+LOOPS = ("auto", "compiled", "python")
+"""Which loop runs: ``auto`` the compiled one where it can serve the run (else Python, saying
+why once if it cannot be built), or either one by name."""
+
+
 def simulate(
-    scenario: Scenario, controller: Controller | None = None, state_rates: StateRates | None = None
+    scenario: Scenario,
+    controller: Controller | None = None,
+    state_rates: StateRates | None = None,
+    loop: str = "auto",
 ) -> Trajectory:
     """Run ``scenario`` on the analytic model and return its `Trajectory` (model ``analytic``).
 
@@ -82,16 +93,25 @@ def simulate(
         state_rates: the state's right-hand side instead of (11) (`state_derivative`), e.g.
             another model's accelerations on the same coordinates; the path frame (16) and the
             loop stay the same.
+        loop: one of `LOOPS`. The compiled loop (`analytic.compiled`) serves a controller
+            that is exactly u = -K y (23) on a path whose curvature it evaluates, without
+            ``state_rates``; it hands a run over to this Python loop at the last node before
+            an event or a failure, so those are located and reported here.
 
     Returns:
         The trajectory on the scenario's grid; a fall, the path frame's singularity or a
         divergence end it early with that status.
 
     Raises:
+        InvalidInputError: an unknown ``loop``.
+        RuntimeError: ``loop="compiled"`` where the compiled loop cannot run.
         Whatever ``controller.force`` raises, unchanged (with the time as a note).
     """
+    if loop not in LOOPS:
+        raise InvalidInputError(f"loop = {loop!r} is invalid; expected one of {', '.join(LOOPS)}")
     p, path = scenario.params, scenario.path
     ctrl = controller if controller is not None else default_controller(scenario)
+    native_run = _compiled(scenario, ctrl, state_rates, loop)
     force = ctrl.force
     held = scenario.control.held
     # ODE state: (11), then (16), then P' integrated from (14) as an independent route.
@@ -145,18 +165,29 @@ def simulate(
             )
             return _trajectory(np.zeros(1), y0[:, None], np.full(1, np.nan), scenario, st)
     grid = scenario.time_grid()
-    ys = np.full((len(y0), len(grid)), np.nan)
+    # samples in rows (the compiled loop writes them so); ys.T is (15, N) as _trajectory reads
+    ys = np.full((len(grid), len(y0)), np.nan)
     us = np.full(len(grid), np.nan)
     status = Status()
-    k_done = 0
-    y = y0
-    solver: DOP853 | None = None
-    h = math.inf  # the integrator's next step size, carried from node to node
     nodes = _nodes(grid, scenario.control.period if held else None)
+    start, y, k_done = 0, y0, 0
+    h = math.inf  # the integrator's next step size, carried from node to node
+    if native_run is not None:
+        lib, gains, curv = native_run
+        hand = compiled.run(lib, gains, curv, p, held, scenario.tilt_limit, PATH_FRAME_MARGIN,
+                            RTOL, ATOL, nodes, y0, ys, us)
+        if hand.node == compiled.DONE:
+            return _trajectory(grid, ys.T, us, scenario, status)
+        # on in Python from the last node C reached (an event or a failure follows)
+        start, y, h, u_held[0], k_done = hand.node, hand.y, hand.h, hand.u_held, hand.k_done
+        if not held:  # the law at that node, as the Python loop would have it there
+            applied[0] = _call(force, y.tolist(), nodes[start][0])
+    solver: DOP853 | None = None
     # Trial steps of an unstable run may overflow; the integrator rejects them, and a state that
     # really diverges is caught below, so numpy's warnings would only be noise.
     with np.errstate(over="ignore", invalid="ignore"):
-        for i, (t0, sample, control) in enumerate(nodes):
+        for i in range(start, len(nodes)):
+            t0, sample, control = nodes[i]
             last = i == len(nodes) - 1
             if control:  # u from the state at t = k T, held until the next control instant
                 u_held[0] = _call(force, y.tolist(), t0)
@@ -166,10 +197,13 @@ def simulate(
                     solver = DOP853(
                         rhs, t0, y, t1, rtol=RTOL, atol=ATOL, first_step=min(h, t1 - t0)
                     )
+                    if not control and math.isfinite(h):
+                        # resumed mid-run: the step size a carried solver would have
+                        solver.h_abs = h
                 else:  # the same solver on to the next node: its last evaluation is at t0
                     solver.t_bound, solver.status = t1, "running"
             if sample is not None:
-                ys[:, sample] = y
+                ys[sample] = y
                 us[sample] = u_held[0] if held else applied[0]  # the force at this node
                 k_done = sample + 1
             if last:
@@ -216,7 +250,31 @@ def simulate(
                     "diverged", t1, f"non-finite state at t = {t1:.4f} s", state_dict(y)
                 )
                 break
-    return _trajectory(grid[:k_done], ys[:, :k_done], us[:k_done], scenario, status)
+    return _trajectory(grid[:k_done], ys[:k_done].T, us[:k_done], scenario, status)
+
+
+def _compiled(
+    scenario: Scenario, ctrl: Controller, state_rates: StateRates | None, loop: str
+) -> tuple[Any, tuple[float, ...], compiled.Curvature] | None:
+    """(library, gains, curvature) where the compiled loop runs this run, else None."""
+    if loop == "python":
+        return None
+    gains, curv = compiled.gains_of(ctrl), compiled.curvature_of(scenario.path)
+    if gains is None or curv is None or state_rates is not None:
+        if loop == "compiled":
+            what = (
+                "controller (not exactly u = -K y)" if gains is None
+                else "path type" if curv is None else "run with state_rates"
+            )
+            raise RuntimeError(f"the compiled analytic loop cannot run this {what}")
+        return None
+    lib = compiled.load()
+    if lib is None:
+        if loop == "compiled":
+            raise RuntimeError(f"the compiled analytic loop is unavailable: {compiled.unavailable()}")
+        compiled.warn_unavailable()
+        return None
+    return lib, gains, curv
 
 
 def _call(force: Callable, v: list[float], t: float) -> float:
