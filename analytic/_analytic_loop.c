@@ -67,6 +67,8 @@ void ana_rates(ana_ctx *c, const double *y, double u, double *out) {
     rates(y, u, curvature(c, y[10]), c->m, c->R, c->m0, c->g, out);
 }
 
+double ana_curvature(const ana_ctx *c, double s) { return curvature(c, s); }
+
 static int all_finite(const double *v, int n) {
     for (int i = 0; i < n; i++)
         if (!isfinite(v[i])) return 0;

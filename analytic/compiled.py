@@ -214,6 +214,8 @@ def load() -> ctypes.CDLL | None:
         lib.ana_run.restype = ctypes.c_int
         lib.ana_rates.argtypes = [ctypes.c_void_p, _P, ctypes.c_double, _P]
         lib.ana_rates.restype = None
+        lib.ana_curvature.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.ana_curvature.restype = ctypes.c_double
         _LIB.lib = lib
     except (OSError, subprocess.SubprocessError, AttributeError, ImportError) as e:
         _LIB.reason = str(e)
@@ -335,16 +337,9 @@ def run(
     if node_sample.size and node_sample.max() >= rec.shape[0]:
         raise ValueError("a node's sample index is past the record arrays")
     node_control = np.ascontiguousarray([1 if n[2] else 0 for n in nodes], dtype=np.intc)
-    c = _Ctx()
-    c.m, c.R, c.m0, c.g = params.disc_mass, params.radius, params.point_mass, params.gravity
+    c = _path_ctx(curvature, params)
     c.gains[:] = gains
     c.held = int(held)
-    c.path_kind, c.kappa = curvature.kind, curvature.constant
-    c.n_pieces = len(curvature.starts)
-    c.starts = curvature.starts.ctypes.data_as(_P)
-    c.piece_s0 = curvature.s0.ctypes.data_as(_P)
-    c.piece_k0 = curvature.k0.ctypes.data_as(_P)
-    c.piece_c = curvature.c.ctypes.data_as(_P)
     c.tilt_limit, c.margin, c.rtol, c.atol = tilt_limit, margin, rtol, atol
     c.n_nodes = len(nodes)
     c.node_t = node_t.ctypes.data_as(_P)
@@ -357,6 +352,35 @@ def run(
     return Handover(
         node, np.array(c.y[:]), c.h, c.u_held, c.k_done, REASONS[c.reason], c.nfev, c.steps
     )
+
+
+def _path_ctx(curvature: Curvature, params: Any) -> _Ctx:
+    c = _Ctx()
+    c.m, c.R, c.m0, c.g = params.disc_mass, params.radius, params.point_mass, params.gravity
+    c.path_kind, c.kappa = curvature.kind, curvature.constant
+    c.n_pieces = len(curvature.starts)
+    c.starts = curvature.starts.ctypes.data_as(_P)
+    c.piece_s0 = curvature.s0.ctypes.data_as(_P)
+    c.piece_k0 = curvature.k0.ctypes.data_as(_P)
+    c.piece_c = curvature.c.ctypes.data_as(_P)
+    return c
+
+
+def rates(
+    lib: ctypes.CDLL, curvature: Curvature, params: Any, y: np.ndarray, u: float
+) -> np.ndarray:
+    """The C right-hand side (11), (16), (14) at the ODE state ``y`` (15) and force u [N]."""
+    c = _path_ctx(curvature, params)
+    yy = np.ascontiguousarray(y, dtype=float)
+    out = np.empty(N_Y)
+    lib.ana_rates(ctypes.addressof(c), yy.ctypes.data_as(_P), u, out.ctypes.data_as(_P))
+    return out
+
+
+def curvature(lib: ctypes.CDLL, curvature: Curvature, s: float) -> float:
+    """kappa(s) [1/m] as the C code evaluates it."""
+    c = _path_ctx(curvature, SimpleNamespace(disc_mass=0, radius=0, point_mass=0, gravity=0))
+    return float(lib.ana_curvature(ctypes.addressof(c), s))
 
 
 def main() -> int:

@@ -1,0 +1,237 @@
+"""The compiled analytic loop (`analytic.compiled`) against the Python loop of
+`analytic.simulate`: the same trajectories, statuses and event times on random scenarios over
+every path type, continuous and held, runs that complete, fall and leave the path."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import event, given, note, settings
+from hypothesis import strategies as st
+
+from analytic import compiled
+from analytic.controllers import ActuatorLimit, PolePlacement
+from analytic.errors import InvalidInputError
+from analytic.paths import (
+    PATH_TYPES,
+    Circle,
+    CurvatureProfile,
+    DoubleLaneChange,
+    LaneChange,
+    StraightLine,
+)
+from analytic.presets import preset
+from analytic.scenario import ControlMode, Scenario
+from analytic.simulate import simulate
+from analytic.state import PathState, State
+
+# Max differences compiled - Python measured over 400 examples of `scenarios()` (derandomized,
+# `settings(max_examples=400, derandomize=True)`; 246 ok, 142 fell, 11 left_path, 1 diverged):
+# completed runs: state 4.7e-9, force 2.1e-8 (relative, see `differences`); failed runs: state
+# 7.4e-7, force 4.7e-9, event time 2.6e-10 s. The C code evaluates the same right-hand side in
+# another order (sympy's cse), so they start at ~1e-16 and grow as the run amplifies them: the
+# worst run, Python against itself with w2(0) moved by one ulp, differs by the same 1.4e-8.
+# Tolerances: those maxima x 10.
+TOL_OK = {"state": 5e-8, "force": 2e-7, "event": 0.0}
+TOL_FAILED = {"state": 1e-5, "force": 5e-8, "event": 3e-9}
+
+
+def _path(kind: str, draw) -> object:
+    if kind == "straight":
+        return StraightLine(draw(st.floats(-1.0, 1.0)))
+    if kind == "circle":
+        return Circle(draw(st.sampled_from([-1.0, 1.0])) * draw(st.floats(0.5, 20.0)))
+    if kind == "lane_change":
+        # down to the sharpest lane change (max_offset(Lc) = offset): some runs leave the path
+        offset = draw(st.floats(0.2, 2.0))
+        shortest = offset / LaneChange.max_offset(1.0) * (1 + 1e-9)
+        sharpness = draw(st.sampled_from([1.0, 1.1, 1.2, 1.5]) | st.floats(1.5, 6.0))
+        return LaneChange(offset=offset, length=shortest * sharpness,
+                          lead_in=draw(st.floats(0.0, 1.0)))
+    if kind == "double_lane_change":
+        return DoubleLaneChange(offset=draw(st.floats(0.3, 1.5)), entry_length=draw(
+            st.floats(0.0, 3.0)))
+    assert kind == "curvature_profile"
+    n = draw(st.integers(1, 4))
+    s = np.cumsum([0.0] + [draw(st.floats(0.5, 4.0)) for _ in range(n - 1)])
+    # curvatures on a 1e-3 grid: a subnormal kappa would be a radius beyond float range
+    return CurvatureProfile([(float(v), draw(st.integers(-800, 800)) / 1000) for v in s])
+
+
+@st.composite
+def scenarios(draw) -> tuple[Scenario, PolePlacement]:
+    """A path of every type, a speed, a perturbed start, poles from firm to weak (some runs
+    fall), continuous or held, a lateral start near a tight circle's limit (some leave it)."""
+    kind = draw(st.sampled_from(sorted(PATH_TYPES)))
+    path = _path(kind, draw)
+    speed = draw(st.floats(0.8, 6.0))
+    radius = 0.3
+    # a start towards a tight circle's centre, up to 0.9 of its radius: some runs leave it
+    lateral = draw(st.floats(-0.6, 0.6))
+    if isinstance(path, Circle) and draw(st.booleans()):
+        lateral = path.radius * draw(st.floats(0.5, 0.9)) if abs(path.radius) < 2 else lateral
+    initial = State(
+        w1=draw(st.floats(-1.0, 1.0)),
+        w2=speed / radius,
+        tilt=draw(st.floats(-0.4, 0.4)),
+        slider_pos=draw(st.floats(-0.1, 0.1)),
+        y_G=lateral,
+    )
+    pole = draw(st.floats(-10.0, -0.3))
+    ctrl = PolePlacement.design(speed, poles=[pole, pole - 0.5, pole - 1.0, pole - 1.5,
+                                              pole - 2.0, pole - 2.5])
+    held = draw(st.booleans())
+    control = ControlMode("held", draw(st.sampled_from([0.005, 0.01, 0.013, 0.03]))) if held \
+        else ControlMode()
+    sc = Scenario(path=path, speed=speed, duration=draw(st.floats(0.3, 2.0)),
+                  tilt_limit=draw(st.floats(0.45, 1.2)), initial=initial, control=control)
+    return sc, ctrl
+
+
+def differences(a, b) -> dict[str, float]:
+    """Max |compiled - Python| per group: state and force (each signal relative to
+    max(1, max |signal|)), event time [s]."""
+    out = {"state": 0.0, "force": 0.0, "event": 0.0}
+    for xa, xb in ((a.state, b.state), (a.path, b.path)):
+        for va, vb in zip(xa, xb, strict=True):
+            scale = max(1.0, float(np.max(np.abs(vb)))) if len(vb) else 1.0
+            out["state"] = max(out["state"], float(np.max(np.abs(va - vb), initial=0.0)) / scale)
+    scale = max(1.0, float(np.max(np.abs(b.force)))) if len(b) else 1.0
+    out["force"] = float(np.max(np.abs(a.force - b.force), initial=0.0)) / scale
+    if not b.status.ok:
+        out["event"] = abs(a.status.time - b.status.time)
+    return out
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(case=scenarios())
+def test_compiled_and_python_loops_agree_on_random_scenarios(case):
+    sc, ctrl = case
+    note(repr(sc))
+    a = simulate(sc, ctrl, loop="compiled")
+    b = simulate(sc, ctrl, loop="python")
+    event(f"{b.status.kind}, {sc.control.mode}")  # pytest --hypothesis-show-statistics
+    assert a.status.kind == b.status.kind
+    assert len(a) == len(b) and np.array_equal(a.time, b.time)
+    tol = TOL_OK if b.status.ok else TOL_FAILED
+    for k, v in differences(a, b).items():
+        assert v <= tol[k], (k, v)
+    if not b.status.ok:
+        assert a.status.message.split(" at t = ")[0] == b.status.message.split(" at t = ")[0]
+        assert set(a.status.state) == set(b.status.state)
+
+
+def _outcomes() -> dict[str, tuple[Scenario, PolePlacement | None]]:
+    """One run of each ending, on paths of every type."""
+    lc = LaneChange(offset=1.0, length=1.7, lead_in=0.0)  # too sharp: 1 - kappa eps reaches 0
+    weak = PolePlacement.design(4.0, poles=[-0.3, -0.4, -0.5, -0.6, -0.7, -0.8])
+    tilted = State(w2=2.0 / 0.3, tilt=0.5, w1=1.0)
+    return {
+        "ok straight": (Scenario(path=StraightLine(0.3), speed=3.0, duration=1.0,
+                                 initial=State(w2=10.0, y_G=0.2)), None),
+        "ok circle held": (Scenario(path=Circle(-4.0), speed=2.0, duration=1.0,
+                                    control=ControlMode("held", 0.01)), None),
+        "ok double lane change": (Scenario(path=DoubleLaneChange(), speed=5.0, duration=4.0),
+                                  None),
+        "ok profile held": (Scenario(path=CurvatureProfile([(0, 0), (2, 0.3), (4, -0.2)]),
+                                     speed=2.0, duration=3.0,
+                                     control=ControlMode("held", 0.013)), None),
+        "left_path lane change": (Scenario(path=lc, speed=1.0, duration=2.0), None),
+        "fell straight (tilted start)": (Scenario(path=StraightLine(), speed=2.0, duration=2.0,
+                                                  initial=tilted), None),
+        "fell circle held (tilted start)": (Scenario(path=Circle(3.0), speed=2.0, duration=2.0,
+                                                     initial=tilted,
+                                                     control=ControlMode("held", 0.01)), None),
+        "ok lane change (weak poles)": (Scenario(path=LaneChange(1.0, 6.0, 1.0), speed=4.0,
+                                                 duration=3.0), weak),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_outcomes()))
+def test_each_ending_is_the_python_loops(name):
+    sc, ctrl = _outcomes()[name]
+    a = simulate(sc, ctrl, loop="compiled")
+    b = simulate(sc, ctrl, loop="python")
+    assert a.status.kind == b.status.kind == name.split()[0]
+    assert len(a) == len(b)
+    tol = TOL_OK if b.status.ok else TOL_FAILED
+    for k, v in differences(a, b).items():
+        assert v <= tol[k], (k, v)
+
+
+def test_the_right_hand_side_is_the_python_one():
+    """The generated (11), (16), (14) against `loop_rates` and (14) at random states."""
+    from analytic.equations import contact_point_velocity
+    from analytic.simulate import loop_rates
+
+    lib = compiled.load()
+    assert lib is not None, compiled.unavailable()
+    path = LaneChange(offset=1.0, length=5.0)
+    sc = Scenario(path=path, speed=2.0)
+    curv = compiled.curvature_of(path)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        y = rng.uniform(-1.5, 1.5, 15)
+        y[10] = rng.uniform(-2.0, 12.0)  # s: before, on and beyond the pieces
+        u = float(rng.uniform(-20, 20))
+        got = compiled.rates(lib, curv, sc.params, y, u)
+        x, q = State(*y[:10]), PathState(*y[10:13])
+        want = [*loop_rates(x, q, u, path, sc.params), *contact_point_velocity(x, sc.params,
+                                                                                 math)]
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+
+
+def test_the_curvature_is_the_paths_beyond_its_ends_too():
+    for path in (StraightLine(1.0), Circle(-2.5), LaneChange(1.0, 4.0, 1.0),
+                 CurvatureProfile([(0, 0.2), (1, -0.4), (3, 0.1)]), DoubleLaneChange()):
+        curv = compiled.curvature_of(path)
+        assert curv is not None
+        for s in (-5.0, 0.0, 0.5, 1.0, 2.999, 3.0, 7.0, 1e6, math.nan):
+            got = compiled.curvature(compiled.load(), curv, s)
+            want = path.curvature_scalar(s)
+            assert got == want or (math.isnan(got) and math.isnan(want)), (path, s)
+
+
+def test_compiled_refuses_what_it_cannot_run_and_auto_falls_back():
+    sc = dataclasses.replace(preset("paper-fast"), duration=0.3)
+    limited = ActuatorLimit(PolePlacement.design(sc.speed), 5.0)
+    with pytest.raises(RuntimeError, match="controller"):
+        simulate(sc, limited, loop="compiled")
+    a = simulate(sc, limited)  # auto: the Python loop
+    b = simulate(sc, limited, loop="python")
+    assert np.array_equal(a.force, b.force) and np.array_equal(a.state.tilt, b.state.tilt)
+
+    def rates(x, u):
+        from analytic.equations import state_derivative
+
+        return state_derivative(x, u, sc.params, math)
+
+    with pytest.raises(RuntimeError, match="state_rates"):
+        simulate(sc, state_rates=rates, loop="compiled")
+    # auto with state_rates: the Python loop, here with the very right-hand side it has itself
+    paper = simulate(sc, loop="python")
+    assert np.array_equal(simulate(sc, state_rates=rates).force, paper.force)
+
+
+def test_without_a_compiler_the_python_loop_runs_and_says_so_once(monkeypatch, tmp_path):
+    monkeypatch.setattr(compiled, "_LIB", compiled._Library())
+    monkeypatch.setenv("UNICYCLE_MJ_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "no-such-compiler")
+    monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang either
+    monkeypatch.setattr("sysconfig.get_config_var", lambda name: None)
+    sc = dataclasses.replace(preset("paper-fast"), duration=0.3)
+    with pytest.warns(compiled.CompiledLoopUnavailable, match="no C compiler") as caught:
+        a = simulate(sc)
+        b = simulate(sc)
+    assert len(caught) == 1
+    assert np.array_equal(a.force, b.force)
+    with pytest.raises(RuntimeError, match="unavailable"):
+        simulate(sc, loop="compiled")
+
+
+def test_an_unknown_loop_is_refused_naming_the_choices():
+    with pytest.raises(InvalidInputError, match=r"loop = 'fast'.*auto, compiled, python"):
+        simulate(preset("paper-fast"), loop="fast")
