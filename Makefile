@@ -17,6 +17,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[test,dask,figure]'
 	$(PY) -m unicycle_mj.sim.compiled >/dev/null || echo "the Python MuJoCo loop will run"
+	$(PY) -m analytic.compiled >/dev/null || echo "the Python analytic loop will run"
 	touch $(STAMP)
 
 $(TEST_STAMP): $(STAMP)

@@ -5,7 +5,8 @@
 Absolute times on shared machines mean little; each ratio below is the median over repeats of
 two measurements taken back to back (its range is under ``timing``). Targets:
 driver_vs_raw >= 0.85 (the compiled loop, continuous control), python_driver_vs_raw >= 0.6
-(the Python loop, u held over each step), analytic_vs_mujoco <= 0.5, logging_vs_sim <= 0.1,
+(the Python loop, u held over each step), analytic_vs_mujoco <= 0.5 (the analytic model's
+default loop, compiled; analytic_python_vs_mujoco is its Python loop), logging_vs_sim <= 0.1,
 compare_vs_physics <= 5.5 (``unicycle-mj compare`` end to end in a fresh process over the raw
 mj_step time of the steps it simulates), sweep_vs_raw >= 0.7 (simulated steps per second per
 core in a sweep over the raw step rate), sweep_speedup >= 1.7 on 2 cores.
@@ -138,12 +139,15 @@ def main() -> int:
     sc = preset(PRESET)
     ctrl = default_controller(sc)
     m = load_model(sc.params)
-    ratios = []
-    for _ in range(n):
+    ratios, py_ratios = [], []
+    for _ in range(n):  # the analytic loops interleaved with the MuJoCo run
         ta = timed(lambda: simulate_analytic(sc, ctrl))
         tm = timed(lambda: simulate_mujoco(sc, ctrl, model=m))
+        tp = timed(lambda: simulate_analytic(sc, ctrl, loop="python"))
         ratios.append(ta / tm)
+        py_ratios.append(tp / tm)
     record("analytic_vs_mujoco", ratios)
+    record("analytic_python_vs_mujoco", py_ratios)
 
     with tempfile.TemporaryDirectory() as tmp:
         # the main job's paired runs (both presets), then the shortest one alone
