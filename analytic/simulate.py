@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 from analytic import compiled
@@ -30,6 +29,9 @@ from analytic.reaction import trajectory_reaction
 from analytic.scenario import Scenario
 from analytic.state import N_PATH, N_STATE, PathState, State
 from analytic.trajectory import Status, Trajectory
+
+if TYPE_CHECKING:
+    from scipy.integrate import DOP853
 
 RTOL = 1e-10
 ATOL = 1e-11
@@ -182,6 +184,9 @@ def simulate(
         start, y, h, u_held[0], k_done = hand.node, hand.y, hand.h, hand.u_held, hand.k_done
         if not held:  # the law at that node, as the Python loop would have it there
             applied[0] = _call(force, y.tolist(), nodes[start][0])
+    # imported here: scipy.integrate costs ~0.25 s at start-up, which a compiled run never needs
+    from scipy.integrate import DOP853
+
     solver: DOP853 | None = None
     # Trial steps of an unstable run may overflow; the integrator rejects them, and a state that
     # really diverges is caught below, so numpy's warnings would only be noise.
