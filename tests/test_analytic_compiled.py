@@ -91,16 +91,21 @@ def scenarios(draw) -> tuple[Scenario, PolePlacement]:
     return sc, ctrl
 
 
+def _gap(va: np.ndarray, vb: np.ndarray) -> float:
+    """max |va - vb| relative to max(1, max |vb|); NaN where only one of them is NaN."""
+    both = np.isnan(va) & np.isnan(vb)  # e.g. the force of a run refused at t = 0
+    d = np.where(both, 0.0, np.abs(va - vb))
+    finite = vb[np.isfinite(vb)]
+    scale = max(1.0, float(np.max(np.abs(finite)))) if finite.size else 1.0
+    return float(np.max(d, initial=0.0)) / scale
+
+
 def differences(a, b) -> dict[str, float]:
     """Max |compiled - Python| per group: state and force (each signal relative to
     max(1, max |signal|)), event time [s]."""
-    out = {"state": 0.0, "force": 0.0, "event": 0.0}
-    for xa, xb in ((a.state, b.state), (a.path, b.path)):
-        for va, vb in zip(xa, xb, strict=True):
-            scale = max(1.0, float(np.max(np.abs(vb)))) if len(vb) else 1.0
-            out["state"] = max(out["state"], float(np.max(np.abs(va - vb), initial=0.0)) / scale)
-    scale = max(1.0, float(np.max(np.abs(b.force)))) if len(b) else 1.0
-    out["force"] = float(np.max(np.abs(a.force - b.force), initial=0.0)) / scale
+    state = [_gap(va, vb) for xa, xb in ((a.state, b.state), (a.path, b.path))
+             for va, vb in zip(xa, xb, strict=True)]
+    out = {"state": max(state), "force": _gap(a.force, b.force), "event": 0.0}
     if not b.status.ok:
         out["event"] = abs(a.status.time - b.status.time)
     return out
