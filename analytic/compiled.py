@@ -14,8 +14,9 @@ The right-hand side is generated from `analytic.equations` (the one source of th
 sympy symbols (the parameters m, R, m0, g symbols too, so one library serves every
 `Parameters`), printed by sympy's cse and ccode. The DOP853 coefficients are read from scipy
 and written into the source as constants. Both happen only when the library is built (at first
-use, into `analytic.native.cache_dir`, keyed by the generator's inputs: this module, the
-equations, the sympy and scipy versions, the compiler); ``python -m analytic.compiled`` builds
+use, into `analytic.native.cache_dir`, keyed by the generator's inputs: this module and the C
+loop, the equations and the state's field order, the sympy and scipy versions, the compiler:
+so a run imports neither sympy nor scipy.integrate); ``python -m analytic.compiled`` builds
 it ahead. Where it cannot be built, one warning says so and the Python loop runs.
 """
 
@@ -120,7 +121,10 @@ def source() -> bytes:
 
 def _key_parts() -> tuple[str, ...]:
     """What the generated source depends on (read without importing sympy or scipy.integrate)."""
-    texts = [inspect.getsource(equations), FilePath(__file__).read_text(), _TEMPLATE.read_text()]
+    from analytic import state
+
+    texts = [inspect.getsource(m) for m in (equations, state)]
+    texts += [FilePath(__file__).read_text(), _TEMPLATE.read_text()]
     versions = [importlib.metadata.version(n) for n in ("sympy", "scipy")]
     return (str(ANA_VERSION), *versions, *texts)
 

@@ -1,8 +1,9 @@
 """The paper's closed loop on the nonlinear model: (11) with (16) and u = -K y (23), SI units.
 
-Integrated with scipy's DOP853 at tight tolerances. A fall (|tilt| past the scenario's limit),
-the path frame's singularity (1 - kappa eps -> 0) or a non-finite state end the run with a
-status instead of garbage; the samples then cover what was completed.
+Integrated with scipy's DOP853 at tight tolerances, in C where it can (`analytic.compiled`:
+the same DOP853 step for step, for u = -K y on the paths it knows), else here. A fall (|tilt|
+past the scenario's limit), the path frame's singularity (1 - kappa eps -> 0) or a non-finite
+state end the run with a status instead of garbage; the samples then cover what was completed.
 """
 
 from __future__ import annotations

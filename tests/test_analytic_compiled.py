@@ -28,15 +28,18 @@ from analytic.scenario import ControlMode, Scenario
 from analytic.simulate import simulate
 from analytic.state import PathState, State
 
-# Max differences compiled - Python measured over 400 examples of `scenarios()` (derandomized,
-# `settings(max_examples=400, derandomize=True)`; 246 ok, 142 fell, 11 left_path, 1 diverged):
-# completed runs: state 4.7e-9, force 2.1e-8 (relative, see `differences`); failed runs: state
-# 7.4e-7, force 4.7e-9, event time 2.6e-10 s. The C code evaluates the same right-hand side in
-# another order (sympy's cse), so they start at ~1e-16 and grow as the run amplifies them: the
-# worst run, Python against itself with w2(0) moved by one ulp, differs by the same 1.4e-8.
-# Tolerances: those maxima x 10.
-TOL_OK = {"state": 5e-8, "force": 2e-7, "event": 0.0}
-TOL_FAILED = {"state": 1e-5, "force": 5e-8, "event": 3e-9}
+# The loops' differences start at ~1e-16 (C evaluates the same right-hand side in another
+# order, sympy's cse) and grow as the run amplifies them, which varies enormously: a held loop
+# with high gains or a run about to fall amplifies them to 1e-5 and beyond (one completed run
+# reached 0.74 of its max |u|; Python against itself with w2(0) moved by one ulp, 0.40). So
+# each run is measured against its own sensitivity: the difference between the Python loop and
+# the Python loop started one ulp away in w2(0). Measured over 1,100 random examples of
+# `scenarios()` (two unseeded runs of 500 and 600, every path type, both modes; 65 % ok, 31 %
+# fell, 4 % left_path, a few diverged): where compiled - Python exceeded 1e-10 it was at most
+# 33 x that sensitivity; where it exceeded 100 x the sensitivity it was at most 9.2e-12
+# (state), 1.2e-11 (force) and 8.8e-14 s (event time). Hence: FACTOR 100, floors 10 x those.
+FACTOR = 100.0
+FLOOR = {"state": 1e-10, "force": 1e-10, "event": 1e-12}
 
 
 def _path(kind: str, draw) -> object:
@@ -111,22 +114,37 @@ def differences(a, b) -> dict[str, float]:
     return out
 
 
-@settings(max_examples=40, deadline=None, derandomize=True)
+def check(sc: Scenario, ctrl: PolePlacement | None) -> str:
+    """Assert the compiled loop's run of ``sc`` is the Python loop's (status, samples, and
+    values within `FACTOR` x the run's sensitivity, or `FLOOR`); return the status kind."""
+    a = simulate(sc, ctrl, loop="compiled")
+    b = simulate(sc, ctrl, loop="python")
+    x0 = sc.initial_state()
+    nudged = dataclasses.replace(sc, initial=x0._replace(w2=float(np.nextafter(x0.w2, np.inf))))
+    c = simulate(nudged, ctrl, loop="python")
+    if c.status.kind != b.status.kind or len(c) != len(b):
+        # the run's end is itself at the edge: one ulp decides it, either is the Python loop's
+        event("ending decided by one ulp")
+        assert a.status.kind in (b.status.kind, c.status.kind)
+        return b.status.kind
+    assert a.status.kind == b.status.kind
+    assert len(a) == len(b) and np.array_equal(a.time, b.time)
+    sensitivity = differences(c, b)
+    for k, v in differences(a, b).items():
+        assert v <= max(FLOOR[k], FACTOR * sensitivity[k]), (k, v, sensitivity[k])
+    if not b.status.ok:
+        assert a.status.message.split(" at t = ")[0] == b.status.message.split(" at t = ")[0]
+        assert set(a.status.state) == set(b.status.state)
+    return b.status.kind
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(case=scenarios())
 def test_compiled_and_python_loops_agree_on_random_scenarios(case):
     sc, ctrl = case
     note(repr(sc))
-    a = simulate(sc, ctrl, loop="compiled")
-    b = simulate(sc, ctrl, loop="python")
-    event(f"{b.status.kind}, {sc.control.mode}")  # pytest --hypothesis-show-statistics
-    assert a.status.kind == b.status.kind
-    assert len(a) == len(b) and np.array_equal(a.time, b.time)
-    tol = TOL_OK if b.status.ok else TOL_FAILED
-    for k, v in differences(a, b).items():
-        assert v <= tol[k], (k, v)
-    if not b.status.ok:
-        assert a.status.message.split(" at t = ")[0] == b.status.message.split(" at t = ")[0]
-        assert set(a.status.state) == set(b.status.state)
+    kind = check(sc, ctrl)
+    event(f"{kind}, {sc.control.mode}")  # pytest --hypothesis-show-statistics
 
 
 def _outcomes() -> dict[str, tuple[Scenario, PolePlacement | None]]:
@@ -144,27 +162,21 @@ def _outcomes() -> dict[str, tuple[Scenario, PolePlacement | None]]:
         "ok profile held": (Scenario(path=CurvatureProfile([(0, 0), (2, 0.3), (4, -0.2)]),
                                      speed=2.0, duration=3.0,
                                      control=ControlMode("held", 0.013)), None),
+        "ok lane change (weak poles)": (Scenario(path=LaneChange(1.0, 6.0, 1.0), speed=4.0,
+                                                 duration=3.0), weak),
         "left_path lane change": (Scenario(path=lc, speed=1.0, duration=2.0), None),
         "fell straight (tilted start)": (Scenario(path=StraightLine(), speed=2.0, duration=2.0,
                                                   initial=tilted), None),
         "fell circle held (tilted start)": (Scenario(path=Circle(3.0), speed=2.0, duration=2.0,
                                                      initial=tilted,
                                                      control=ControlMode("held", 0.01)), None),
-        "ok lane change (weak poles)": (Scenario(path=LaneChange(1.0, 6.0, 1.0), speed=4.0,
-                                                 duration=3.0), weak),
     }
 
 
 @pytest.mark.parametrize("name", sorted(_outcomes()))
 def test_each_ending_is_the_python_loops(name):
     sc, ctrl = _outcomes()[name]
-    a = simulate(sc, ctrl, loop="compiled")
-    b = simulate(sc, ctrl, loop="python")
-    assert a.status.kind == b.status.kind == name.split()[0]
-    assert len(a) == len(b)
-    tol = TOL_OK if b.status.ok else TOL_FAILED
-    for k, v in differences(a, b).items():
-        assert v <= tol[k], (k, v)
+    assert check(sc, ctrl) == name.split()[0]
 
 
 def test_the_right_hand_side_is_the_python_one():
