@@ -252,3 +252,41 @@ def test_without_a_compiler_the_python_loop_runs_and_says_so_once(monkeypatch, t
 def test_an_unknown_loop_is_refused_naming_the_choices():
     with pytest.raises(InvalidInputError, match=r"loop = 'fast'.*auto, compiled, python"):
         simulate(preset("paper-fast"), loop="fast")
+
+
+@dataclasses.dataclass
+class _Counting:
+    """The same law, counted: not exactly `LinearFeedback`, so the Python loop runs it."""
+
+    inner: PolePlacement
+    calls: int = 0
+
+    def force(self, x, q) -> float:
+        self.calls += 1
+        return self.inner.force(x, q)
+
+
+@pytest.mark.parametrize("name", ["paper-fast", "paper-slow"])
+def test_the_integrator_steps_as_scipys(name):
+    """Step for step: the C loop evaluates the right-hand side exactly as often as scipy's
+    DOP853 does in the Python loop (continuous: the law once per evaluation), 7,381 times for
+    paper-fast, and ends on the same samples."""
+    from analytic.equations import contact_point
+    from analytic.simulate import ATOL, PATH_FRAME_MARGIN, RTOL, _nodes, loop_start
+
+    sc = preset(name)
+    ctrl = PolePlacement.design(sc.speed)
+    counted = _Counting(ctrl)
+    py = simulate(sc, counted)
+    start = loop_start(sc)
+    y0 = np.concatenate([start, contact_point(State(*start[:10]), sc.params)])
+    grid = sc.time_grid()
+    rec, rec_u = np.full((len(grid), 15), np.nan), np.full(len(grid), np.nan)
+    hand = compiled.run(compiled.load(), compiled.gains_of(ctrl), compiled.curvature_of(sc.path),
+                        sc.params, False, sc.tilt_limit, PATH_FRAME_MARGIN, RTOL, ATOL,
+                        _nodes(grid, None), y0, rec, rec_u)
+    assert hand.node == compiled.DONE and hand.k_done == len(py) == len(grid)
+    assert hand.nfev == counted.calls
+    if name == "paper-fast":
+        assert hand.nfev == 7381
+    np.testing.assert_allclose(rec_u, py.force, rtol=0, atol=1e-9)
