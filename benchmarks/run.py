@@ -1,6 +1,6 @@
 """Benchmarks of unicycle-mj, as ratios measured side by side in one run (medians).
 
-    python benchmarks/run.py [--json FILE|-] [--repeats N]
+    python benchmarks/run.py [--json FILE|-] [--repeats N] [--only analytic]
 
 Absolute times on shared machines mean little; each ratio below is the median over repeats of
 two measurements taken back to back (its range is under ``timing``). Targets:
@@ -112,6 +112,8 @@ def main() -> int:
     ap.add_argument("--json", metavar="FILE|-")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help=CLOCKS.__doc__)
+    ap.add_argument("--only", choices=["analytic"],
+                    help="only the analytic model's run against the MuJoCo one")
     a = ap.parse_args()
     global clock
     clock = CLOCKS[a.clock]
@@ -122,6 +124,10 @@ def main() -> int:
     def record(key: str, values: list[float]) -> None:
         out[key] = statistics.median(values)
         timing[f"{key}_range"] = [min(values), max(values)]
+
+    if a.only == "analytic":
+        analytic_section(n, record)
+        return _report(a, out, timing, n)
 
     held = ControlMode("held", DEFAULT_SETTINGS.timestep)
     raw, drv, drv_held, py_held, py_cont = [], [], [], [], []
@@ -136,18 +142,7 @@ def main() -> int:
     record("python_driver_vs_raw", py_held)
     record("python_continuous_vs_raw", py_cont)
 
-    sc = preset(PRESET)
-    ctrl = default_controller(sc)
-    m = load_model(sc.params)
-    ratios, py_ratios = [], []
-    for _ in range(n):  # the analytic loops interleaved with the MuJoCo run
-        ta = timed(lambda: simulate_analytic(sc, ctrl))
-        tm = timed(lambda: simulate_mujoco(sc, ctrl, model=m))
-        tp = timed(lambda: simulate_analytic(sc, ctrl, loop="python"))
-        ratios.append(ta / tm)
-        py_ratios.append(tp / tm)
-    record("analytic_vs_mujoco", ratios)
-    record("analytic_python_vs_mujoco", py_ratios)
+    analytic_section(n, record)
 
     with tempfile.TemporaryDirectory() as tmp:
         # the main job's paired runs (both presets), then the shortest one alone
@@ -212,6 +207,30 @@ def main() -> int:
     record("sweep_speedup", speedups)
     record("sweep_vs_raw", per_core)
 
+    return _report(a, out, timing, n)
+
+
+def analytic_section(n: int, record: Callable[[str, list[float]], None]) -> None:
+    """The analytic run of ``PRESET`` (its default loop, compiled, and its Python loop) and
+    the MuJoCo run, interleaved: their ratios and times [s]."""
+    sc = preset(PRESET)
+    ctrl = default_controller(sc)
+    m = load_model(sc.params)
+    simulate_analytic(sc, ctrl)  # the compiled library loaded (built at first use)
+    times: dict[str, list[float]] = {"compiled": [], "python": [], "mujoco": []}
+    for _ in range(n):
+        times["compiled"].append(timed(lambda: simulate_analytic(sc, ctrl)))
+        times["mujoco"].append(timed(lambda: simulate_mujoco(sc, ctrl, model=m)))
+        times["python"].append(timed(lambda: simulate_analytic(sc, ctrl, loop="python")))
+    mj = times["mujoco"]
+    record("analytic_vs_mujoco", [t / u for t, u in zip(times["compiled"], mj, strict=True)])
+    record("analytic_python_vs_mujoco", [t / u for t, u in zip(times["python"], mj, strict=True)])
+    record("analytic_s", times["compiled"])
+    record("analytic_python_s", times["python"])
+    record("mujoco_s", mj)
+
+
+def _report(a: argparse.Namespace, out: dict, timing: dict, n: int) -> int:
     report = {**out, "timing": timing, "repeats": n, "preset": PRESET, "clock": a.clock}
     for k, v in out.items():
         print(f"{k:<20} {v:.4g}", file=sys.stderr if a.json == "-" else sys.stdout)
