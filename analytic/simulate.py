@@ -168,7 +168,7 @@ def simulate(
             )
             return _trajectory(np.zeros(1), y0[:, None], np.full(1, np.nan), scenario, st)
     grid = scenario.time_grid()
-    # samples in rows (the compiled loop writes them so); ys.T is (15, N) as _trajectory reads
+    # samples in rows (the compiled loop writes them so); _trajectory reads (15, N) rows
     ys = np.full((len(grid), len(y0)), np.nan)
     us = np.full(len(grid), np.nan)
     status = Status()
@@ -180,7 +180,8 @@ def simulate(
         hand = compiled.run(lib, gains, curv, p, held, scenario.tilt_limit, PATH_FRAME_MARGIN,
                             RTOL, ATOL, nodes, y0, ys, us)
         if hand.node == compiled.DONE:
-            return _trajectory(grid, ys.T, us, scenario, status)
+            k = hand.k_done
+            return _trajectory(grid[:k], ys[:k].T.copy(), us[:k], scenario, status)
         # on in Python from the last node C reached (an event or a failure follows)
         start, y, h, u_held[0], k_done = hand.node, hand.y, hand.h, hand.u_held, hand.k_done
         if not held:  # the law at that node, as the Python loop would have it there
@@ -256,7 +257,7 @@ def simulate(
                     "diverged", t1, f"non-finite state at t = {t1:.4f} s", state_dict(y)
                 )
                 break
-    return _trajectory(grid[:k_done], ys[:k_done].T, us[:k_done], scenario, status)
+    return _trajectory(grid[:k_done], ys[:k_done].T.copy(), us[:k_done], scenario, status)
 
 
 def _compiled(
