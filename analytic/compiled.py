@@ -27,6 +27,7 @@ import hashlib
 import importlib.metadata
 import inspect
 import math
+import os
 import subprocess
 import sys
 import warnings
@@ -95,7 +96,6 @@ def _coefficients_source() -> str:
     from scipy.integrate._ivp import dop853_coefficients as d
 
     n = d.N_STAGES
-    assert n == 12
     return (
         f"#define NS {n}\n"
         + _array("A", d.A[:n, :n])
@@ -144,7 +144,7 @@ def build(force: bool = False) -> FilePath:
     src = source()
     native.build(target, src, force=True)
     c_file = target.with_suffix(".c")
-    tmp = c_file.with_name(c_file.name + ".tmp")
+    tmp = c_file.with_name(f"{c_file.name}.{os.getpid()}.tmp")  # one per concurrent builder
     tmp.write_bytes(src)
     tmp.replace(c_file)
     return target
