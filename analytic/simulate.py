@@ -278,7 +278,9 @@ def _compiled(
     lib = compiled.load()
     if lib is None:
         if loop == "compiled":
-            raise RuntimeError(f"the compiled analytic loop is unavailable: {compiled.unavailable()}")
+            raise RuntimeError(
+                f"the compiled analytic loop is unavailable: {compiled.unavailable()}"
+            )
         compiled.warn_unavailable()
         return None
     return lib, gains, curv

@@ -31,15 +31,14 @@ from analytic.state import PathState, State
 # The loops' differences start at ~1e-16 (C evaluates the same right-hand side in another
 # order, sympy's cse) and grow as the run amplifies them, which varies enormously: a held loop
 # with high gains or a run about to fall amplifies them to 1e-5 and beyond (one completed run
-# reached 0.74 of its max |u|; Python against itself with w2(0) moved by one ulp, 0.40). So
-# each run is measured against its own sensitivity: the difference between the Python loop and
-# the Python loop started one ulp away in w2(0). Measured over 1,100 random examples of
-# `scenarios()` (two unseeded runs of 500 and 600, every path type, both modes; 65 % ok, 31 %
-# fell, 4 % left_path, a few diverged): where compiled - Python exceeded 1e-10 it was at most
-# 33 x that sensitivity; where it exceeded 100 x the sensitivity it was at most 9.2e-12
-# (state), 1.2e-11 (force) and 8.8e-14 s (event time). Hence: FACTOR 100, floors 10 x those.
+# reached 0.74 of its max |u|; Python against itself one ulp away, 0.40). So each run is held
+# to its own sensitivity: the largest difference between the Python loop and the Python loop
+# started one ulp higher in w2(0) or 1e-15 rad higher in tilt(0). Measured over 1,000 random
+# examples of `scenarios()` (unseeded; 572 ok, 377 fell, 37 left_path, 14 diverged): wherever
+# compiled - Python exceeded 30 x that sensitivity it was at most 1.3e-10 (state), 1.1e-10
+# (force) and 1.1e-12 s (event time). Hence FACTOR 100 and floors about 10 x those.
 FACTOR = 100.0
-FLOOR = {"state": 1e-10, "force": 1e-10, "event": 1e-12}
+FLOOR = {"state": 1.5e-9, "force": 1.5e-9, "event": 1.5e-11}
 
 
 def _path(kind: str, draw) -> object:
@@ -116,20 +115,22 @@ def differences(a, b) -> dict[str, float]:
 
 def check(sc: Scenario, ctrl: PolePlacement | None) -> str:
     """Assert the compiled loop's run of ``sc`` is the Python loop's (status, samples, and
-    values within `FACTOR` x the run's sensitivity, or `FLOOR`); return the status kind."""
+    values within `FACTOR` x the run's sensitivity or `FLOOR`); return the status kind."""
     a = simulate(sc, ctrl, loop="compiled")
     b = simulate(sc, ctrl, loop="python")
     x0 = sc.initial_state()
-    nudged = dataclasses.replace(sc, initial=x0._replace(w2=float(np.nextafter(x0.w2, np.inf))))
-    c = simulate(nudged, ctrl, loop="python")
-    if c.status.kind != b.status.kind or len(c) != len(b):
-        # the run's end is itself at the edge: one ulp decides it, either is the Python loop's
-        event("ending decided by one ulp")
-        assert a.status.kind in (b.status.kind, c.status.kind)
-        return b.status.kind
+    sensitivity = dict.fromkeys(FLOOR, 0.0)
+    nudges = (x0._replace(w2=float(np.nextafter(x0.w2, np.inf))), x0._replace(tilt=x0.tilt + 1e-15))
+    for x1 in nudges:
+        c = simulate(dataclasses.replace(sc, initial=x1), ctrl, loop="python")
+        if c.status.kind != b.status.kind or len(c) != len(b):
+            # the run's end is itself at the edge: one ulp decides it, either is the Python loop's
+            event("ending decided by one ulp")
+            assert a.status.kind in (b.status.kind, c.status.kind)
+            return b.status.kind
+        sensitivity = {k: max(v, differences(c, b)[k]) for k, v in sensitivity.items()}
     assert a.status.kind == b.status.kind
     assert len(a) == len(b) and np.array_equal(a.time, b.time)
-    sensitivity = differences(c, b)
     for k, v in differences(a, b).items():
         assert v <= max(FLOOR[k], FACTOR * sensitivity[k]), (k, v, sensitivity[k])
     if not b.status.ok:
