@@ -1,0 +1,402 @@
+"""The compiled analytic loop: the closed loop of `analytic.simulate` in C, called through ctypes.
+
+For the common case (a controller that is exactly u = -K y (23), a path whose curvature kappa(s)
+the C code evaluates: `StraightLine`, `Circle`, and paths of `_Clothoid` pieces) the node loop
+of `analytic.simulate.simulate` runs in C, step for step scipy's DOP853: the same Butcher
+tableau, error estimator and step-size control (`scipy.integrate._ivp.rk`), the solver carried
+from node to node, restarted at the held mode's control instants. Only the clean run is C's:
+where a step crosses the fall or left-path event, a value is not finite or the step gets too
+small, C stops at the last node reached and the Python loop goes on from there, so event
+location and failure reports stay Python's.
+
+The right-hand side is generated from `analytic.equations` (the one source of the equations):
+(11) `state_derivative`, (16) `path_frame_rates` and (14) `contact_point_velocity`, called with
+sympy symbols (the parameters m, R, m0, g symbols too, so one library serves every
+`Parameters`), printed by sympy's cse and ccode. The DOP853 coefficients are read from scipy
+and written into the source as constants. Both happen only when the library is built (at first
+use, into `analytic.native.cache_dir`, keyed by the generator's inputs: this module and the C
+loop, the equations and the state's field order, the sympy and scipy versions, the compiler:
+so a run imports neither sympy nor scipy.integrate); ``python -m analytic.compiled`` builds
+it ahead. Where it cannot be built, one warning says so and the Python loop runs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import importlib.metadata
+import inspect
+import math
+import os
+import subprocess
+import sys
+import warnings
+from dataclasses import dataclass
+from pathlib import Path as FilePath
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from analytic import equations, native
+from analytic.state import N_PATH, N_STATE, PathState, State
+
+ANA_VERSION = 1
+N_Y = N_STATE + N_PATH + 2  # (11), (16), then x_P', y_P' integrated from (14)
+PATH_CONSTANT, PATH_PIECES = 0, 1
+DONE = -1
+_P = ctypes.POINTER(ctypes.c_double)
+_I = ctypes.POINTER(ctypes.c_int)
+
+
+class CompiledLoopUnavailable(RuntimeWarning):
+    """The compiled analytic loop could not be built or loaded; the Python loop runs instead."""
+
+
+# ----------------------------------------------------------------------------- the source
+def _rhs_source() -> str:
+    """C of the right-hand side (11), (16), (14) as `analytic.simulate` stacks it (15 rates),
+    printed from `analytic.equations` with sympy symbols."""
+    import sympy as sp
+
+    ys = sp.symbols(f"y0:{N_Y}", real=True)
+    u, kappa, m, R, m0, g = sp.symbols("u kappa m R m0 g", real=True)
+    params = SimpleNamespace(disc_mass=m, radius=R, point_mass=m0, gravity=g)
+    x, q = State(*ys[:N_STATE]), PathState(*ys[N_STATE : N_STATE + N_PATH])
+    exprs = [
+        *equations.state_derivative(x, u, params, sp),  # type: ignore[arg-type]
+        *equations.path_frame_rates(x, q, kappa, params, sp),  # type: ignore[arg-type]
+        *equations.contact_point_velocity(x, params, sp),  # type: ignore[arg-type]
+    ]
+    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("t"))
+    used = set().union(*(e.free_symbols for e in (*exprs, *(v for _, v in subs))))
+    lines = [f"    const double {v} = y[{i}];" for i, v in enumerate(ys) if v in used]
+    lines += [f"    const double {s} = {sp.ccode(e)};" for s, e in subs]
+    lines += [f"    out[{i}] = {sp.ccode(e)};" for i, e in enumerate(reduced)]
+    return (
+        "static void rates(const double *y, double u, double kappa, double m, double R,\n"
+        "                  double m0, double g, double *out) {\n"
+        "    (void)m; (void)R; (void)m0; (void)g;\n" + "\n".join(lines) + "\n}\n"
+    )
+
+
+def _array(name: str, values: Any) -> str:
+    a = np.asarray(values, dtype=float)
+    dims = "".join(f"[{n}]" for n in a.shape)
+
+    def braces(v: np.ndarray) -> str:  # repr: the shortest decimal that reads back exactly
+        inner = [braces(r) if v.ndim > 1 else repr(float(r)) for r in v]
+        return "{" + ", ".join(inner) + "}"
+
+    return f"static const double {name}{dims} = {braces(a)};\n"
+
+
+def _coefficients_source() -> str:
+    """scipy's DOP853 tableau (A, B, C over its 12 stages, the error weights E3, E5) as C."""
+    from scipy.integrate._ivp import dop853_coefficients as d
+
+    n = d.N_STAGES
+    return (
+        f"#define NS {n}\n"
+        + _array("A", d.A[:n, :n])
+        + _array("B", d.B)
+        + _array("C", d.C[:n])
+        + _array("E3", d.E3)
+        + _array("E5", d.E5)
+    )
+
+
+_TEMPLATE = FilePath(__file__).with_name("_analytic_loop.c")
+
+
+def source() -> bytes:
+    """The C source of the library: the generated parts, then the hand-written loop."""
+    head = (
+        "/* generated by analytic.compiled from analytic.equations and scipy's DOP853 */\n"
+        "#include <math.h>\n#include <string.h>\n"
+        f"#define N_Y {N_Y}\n#define ANA_VERSION {ANA_VERSION}\n"
+    )
+    return (head + _coefficients_source() + _rhs_source() + _TEMPLATE.read_text()).encode()
+
+
+def _key_parts() -> tuple[str, ...]:
+    """What the generated source depends on (read without importing sympy or scipy.integrate)."""
+    from analytic import state
+
+    texts = [inspect.getsource(m) for m in (equations, state)]
+    texts += [FilePath(__file__).read_text(), _TEMPLATE.read_text()]
+    versions = [importlib.metadata.version(n) for n in ("sympy", "scipy")]
+    return (str(ANA_VERSION), *versions, *texts)
+
+
+def library_path() -> FilePath:
+    """The cached library's file name for the generator's inputs and compiler (not built)."""
+    key = hashlib.sha256("\0".join(_key_parts()).encode()).hexdigest().encode()
+    return native.library_path("_analytic_loop", key)
+
+
+def build(force: bool = False) -> FilePath:
+    """Generate the source and compile it into the cache (atomically: `analytic.native.build`);
+    the generated C is kept beside the library."""
+    target = library_path()
+    if target.exists() and not force:
+        return target
+    src = source()
+    native.build(target, src, force=True)
+    c_file = target.with_suffix(".c")
+    tmp = c_file.with_name(f"{c_file.name}.{os.getpid()}.tmp")  # one per concurrent builder
+    tmp.write_bytes(src)
+    tmp.replace(c_file)
+    return target
+
+
+class _Ctx(ctypes.Structure):
+    """Mirror of ana_ctx in _analytic_loop.c (its size is checked against the library's)."""
+
+    _fields_ = [
+        ("m", ctypes.c_double),
+        ("R", ctypes.c_double),
+        ("m0", ctypes.c_double),
+        ("g", ctypes.c_double),
+        ("gains", ctypes.c_double * 6),
+        ("held", ctypes.c_int),
+        ("path_kind", ctypes.c_int),
+        ("n_pieces", ctypes.c_int),
+        ("n_nodes", ctypes.c_int),
+        ("kappa", ctypes.c_double),
+        ("starts", _P),
+        ("piece_s0", _P),
+        ("piece_k0", _P),
+        ("piece_c", _P),
+        ("tilt_limit", ctypes.c_double),
+        ("margin", ctypes.c_double),
+        ("rtol", ctypes.c_double),
+        ("atol", ctypes.c_double),
+        ("node_t", _P),
+        ("node_sample", _I),
+        ("node_control", _I),
+        ("rec", _P),
+        ("rec_u", _P),
+        ("y", ctypes.c_double * N_Y),
+        ("h", ctypes.c_double),
+        ("u_held", ctypes.c_double),
+        ("node", ctypes.c_int),
+        ("k_done", ctypes.c_int),
+        ("reason", ctypes.c_int),
+        ("nfev", ctypes.c_longlong),
+        ("steps", ctypes.c_longlong),
+    ]
+
+
+REASONS = ("done", "event", "not finite", "step too small")
+"""Why the C loop stopped (``reason``): it reached the end, or hands over to Python."""
+
+
+@dataclass
+class _Library:
+    lib: ctypes.CDLL | None = None
+    reason: str = ""
+    tried: bool = False
+    warned: bool = False
+
+
+_LIB = _Library()
+
+
+def load() -> ctypes.CDLL | None:
+    """The compiled library, built on first use; None if it cannot be (`unavailable` says why)."""
+    if _LIB.tried:
+        return _LIB.lib
+    _LIB.tried = True
+    try:
+        lib = ctypes.CDLL(str(build()))
+        if lib.ana_version() != ANA_VERSION:
+            raise OSError(f"library version {lib.ana_version()}, expected {ANA_VERSION}")
+        if lib.ana_sizeof_ctx() != ctypes.sizeof(_Ctx):
+            raise OSError("ana_ctx layout differs from analytic.compiled's mirror")
+        lib.ana_run.argtypes = [ctypes.c_void_p]
+        lib.ana_run.restype = ctypes.c_int
+        lib.ana_rates.argtypes = [ctypes.c_void_p, _P, ctypes.c_double, _P]
+        lib.ana_rates.restype = None
+        lib.ana_curvature.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.ana_curvature.restype = ctypes.c_double
+        _LIB.lib = lib
+    except (OSError, subprocess.SubprocessError, AttributeError, ImportError) as e:
+        _LIB.reason = str(e)
+    return _LIB.lib
+
+
+def unavailable() -> str:
+    """Why the compiled loop cannot be built or loaded ('' if it can, or was not tried)."""
+    return _LIB.reason
+
+
+def warn_unavailable() -> None:
+    """Say once per process, on stderr, that the Python loop runs instead, and why."""
+    if _LIB.lib is None and _LIB.tried and not _LIB.warned:
+        _LIB.warned = True
+        warnings.warn(
+            "unicycle-mj: the compiled analytic loop is unavailable, running the Python loop "
+            f"(slower): {_LIB.reason}",
+            CompiledLoopUnavailable,
+            stacklevel=3,
+        )
+
+
+# ----------------------------------------------------------------------------- what C can run
+def gains_of(controller: Any) -> tuple[float, ...] | None:
+    """K of u = -K y (23), y = (w1, sigma_r, tilt, r, eps, theta) (22), when the controller is
+    exactly that law (`analytic.controllers.linear_gains`), else None."""
+    from analytic.controllers import linear_gains
+
+    g = linear_gains(controller)
+    if g is None:
+        return None
+    k = tuple(float(v) for v in g.as_array())
+    return k if len(k) == 6 and all(math.isfinite(v) for v in k) else None
+
+
+@dataclass(frozen=True)
+class Curvature:
+    """kappa(s) as the C code evaluates it: a constant, or `_Piecewise.curvature_scalar`'s
+    pieces (kappa = k0 + c (s - s0) on the last piece starting at or before s, the first piece
+    before every start)."""
+
+    kind: int
+    constant: float
+    starts: np.ndarray
+    s0: np.ndarray
+    k0: np.ndarray
+    c: np.ndarray
+
+
+def curvature_of(path: Any) -> Curvature | None:
+    """The `Curvature` of ``path``, or None if its ``curvature_scalar`` is not one C knows."""
+    from analytic.paths import Circle, StraightLine, _Clothoid, _Piecewise
+
+    one = np.zeros(1)
+    method = type(path).curvature_scalar
+    if (method is StraightLine.curvature_scalar and isinstance(path, StraightLine)) or (
+        method is Circle.curvature_scalar and isinstance(path, Circle)
+    ):
+        return Curvature(PATH_CONSTANT, float(path.curvature_scalar(0.0)), one, one, one, one)
+    if method is not _Piecewise.curvature_scalar or not isinstance(path, _Piecewise):
+        return None
+    starts, pieces = list(path._starts), list(path._pieces)
+    if not pieces or len(starts) != len(pieces) or not all(type(p) is _Clothoid for p in pieces):
+        return None
+
+    def column(values: list[float]) -> np.ndarray:
+        return np.ascontiguousarray(values, dtype=float)
+
+    return Curvature(
+        PATH_PIECES,
+        0.0,
+        column(starts),
+        column([p.s0 for p in pieces]),
+        column([p.k0 for p in pieces]),
+        column([p.c for p in pieces]),
+    )
+
+
+@dataclass
+class Handover:
+    """Where the C loop stopped: node ``node`` (DONE: the end) reached with ODE state ``y``,
+    step size ``h`` and held force ``u_held``; samples before ``k_done`` recorded."""
+
+    node: int
+    y: np.ndarray
+    h: float
+    u_held: float
+    k_done: int
+    reason: str
+    nfev: int
+    steps: int
+
+
+def run(
+    lib: ctypes.CDLL,
+    gains: tuple[float, ...],
+    curvature: Curvature,
+    params: Any,
+    held: bool,
+    tilt_limit: float,
+    margin: float,
+    rtol: float,
+    atol: float,
+    nodes: list[tuple[float, int | None, bool]],
+    y0: np.ndarray,
+    rec: np.ndarray,
+    rec_u: np.ndarray,
+) -> Handover:
+    """Run the node loop in C from node 0 and state ``y0``, recording samples into ``rec``
+    (n, 15) and ``rec_u`` (n,), until the end or a handover to Python."""
+    if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.shape[1:] != (N_Y,):
+        raise ValueError("rec must be C-contiguous float64 (n, 15)")
+    if rec_u.dtype != np.float64 or rec_u.shape != (rec.shape[0],):
+        raise ValueError("rec_u must be float64 of one value per row of rec")
+    node_t = np.ascontiguousarray([n[0] for n in nodes], dtype=float)
+    node_sample = np.ascontiguousarray([-1 if n[1] is None else n[1] for n in nodes],
+                                       dtype=np.intc)
+    if node_sample.size and node_sample.max() >= rec.shape[0]:
+        raise ValueError("a node's sample index is past the record arrays")
+    node_control = np.ascontiguousarray([1 if n[2] else 0 for n in nodes], dtype=np.intc)
+    c = _path_ctx(curvature, params)
+    c.gains[:] = gains
+    c.held = int(held)
+    c.tilt_limit, c.margin, c.rtol, c.atol = tilt_limit, margin, rtol, atol
+    c.n_nodes = len(nodes)
+    c.node_t = node_t.ctypes.data_as(_P)
+    c.node_sample = node_sample.ctypes.data_as(_I)
+    c.node_control = node_control.ctypes.data_as(_I)
+    c.rec, c.rec_u = rec.ctypes.data_as(_P), rec_u.ctypes.data_as(_P)
+    c.y[:] = [float(v) for v in y0]
+    c.h, c.u_held = math.inf, math.nan
+    node = lib.ana_run(ctypes.addressof(c))
+    return Handover(
+        node, np.array(c.y[:]), c.h, c.u_held, c.k_done, REASONS[c.reason], c.nfev, c.steps
+    )
+
+
+def _path_ctx(curvature: Curvature, params: Any) -> _Ctx:
+    c = _Ctx()
+    c.m, c.R, c.m0, c.g = params.disc_mass, params.radius, params.point_mass, params.gravity
+    c.path_kind, c.kappa = curvature.kind, curvature.constant
+    c.n_pieces = len(curvature.starts)
+    c.starts = curvature.starts.ctypes.data_as(_P)
+    c.piece_s0 = curvature.s0.ctypes.data_as(_P)
+    c.piece_k0 = curvature.k0.ctypes.data_as(_P)
+    c.piece_c = curvature.c.ctypes.data_as(_P)
+    return c
+
+
+def rates(
+    lib: ctypes.CDLL, curvature: Curvature, params: Any, y: np.ndarray, u: float
+) -> np.ndarray:
+    """The C right-hand side (11), (16), (14) at the ODE state ``y`` (15) and force u [N]."""
+    c = _path_ctx(curvature, params)
+    yy = np.ascontiguousarray(y, dtype=float)
+    out = np.empty(N_Y)
+    lib.ana_rates(ctypes.addressof(c), yy.ctypes.data_as(_P), u, out.ctypes.data_as(_P))
+    return out
+
+
+def curvature(lib: ctypes.CDLL, curvature: Curvature, s: float) -> float:
+    """kappa(s) [1/m] as the C code evaluates it."""
+    c = _path_ctx(curvature, SimpleNamespace(disc_mass=0, radius=0, point_mass=0, gravity=0))
+    return float(lib.ana_curvature(ctypes.addressof(c), s))
+
+
+def main() -> int:
+    """Build the library ahead of use and say where it is (or why it cannot be built)."""
+    try:
+        path = build(force="--force" in sys.argv[1:])
+    except (OSError, subprocess.SubprocessError, ImportError) as e:
+        print(f"cannot build the compiled analytic loop: {e}", file=sys.stderr)
+        return 1
+    print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
