@@ -28,8 +28,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import brentq
-from scipy.spatial import KDTree
 from scipy.special import fresnel
 
 try:  # scipy's own Fresnel integrals for one float (no ufunc machinery: ~5x faster)
@@ -618,6 +616,8 @@ class LaneChange(_Piecewise, Path):
                 f"change needs offset <= {_MAX_RATIO:.6f} * length = {self.max_offset(self.length):.6g}"
                 " m (otherwise the heading would exceed pi/2); lengthen it or reduce the offset"
             )
+        from scipy.optimize import brentq  # here: scipy.optimize costs ~0.1-0.3 s to import
+
         a = brentq(
             lambda a: _lane_change_ratio(a) - ratio,
             0.0,
@@ -820,6 +820,8 @@ class CurvatureProfile(_Piecewise, Path):
             gaps = np.diff(self._grid_s)
             self._grid_step = 2.0 * np.maximum(np.append(gaps, gaps[-1]), np.append(gaps[0], gaps))
             gx, gy, _, _ = self._frame(self._grid_s)
+            from scipy.spatial import KDTree
+
             self._tree = KDTree(np.column_stack([gx, gy]))
 
     def __repr__(self) -> str:
@@ -1034,6 +1036,8 @@ class DoubleLaneChange(CurvatureProfile):
 
 def _solve(f: Any, top: float) -> float:
     """The root k in [0, top] of the monotonic ``f`` (brentq to rounding)."""
+    from scipy.optimize import brentq
+
     return float(brentq(f, 0.0, top, xtol=1e-300, rtol=4.0 * np.finfo(float).eps, maxiter=200))
 
 

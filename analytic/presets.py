@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from analytic.errors import InvalidInputError
 from analytic.params import TABLE_1, Parameters
 from analytic.paths import LaneChange
@@ -99,6 +97,8 @@ def u_max_for_length(speed: float, offset: float, length: float) -> float:
 
 def calibrate_length(speed: float, offset: float, u_target: float, lo: float, hi: float) -> float:
     """Lc [m] with max|u| = u_target [N]; max|u| falls as the lane change gets longer."""
+    from scipy.optimize import brentq
+
     return brentq(lambda lc: u_max_for_length(speed, offset, lc) - u_target, lo, hi, xtol=1e-4)
 
 

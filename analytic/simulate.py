@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.integrate import DOP853
-from scipy.optimize import brentq
 
 from analytic.controllers import Controller, default_controller
 from analytic.equations import (
@@ -27,6 +26,9 @@ from analytic.reaction import trajectory_reaction
 from analytic.scenario import Scenario
 from analytic.state import N_PATH, N_STATE, PathState, State
 from analytic.trajectory import Status, Trajectory
+
+if TYPE_CHECKING:
+    from scipy.integrate import DOP853
 
 RTOL = 1e-10
 ATOL = 1e-11
@@ -150,6 +152,8 @@ def simulate(
     status = Status()
     k_done = 0
     y = y0
+    from scipy.integrate import DOP853  # only the Python loop integrates with it
+
     solver: DOP853 | None = None
     h = math.inf  # the integrator's next step size, carried from node to node
     nodes = _nodes(grid, scenario.control.period if held else None)
@@ -260,6 +264,8 @@ def _event(events, solver: DOP853, y_prev: np.ndarray, t_prev: float):
 
     Located on the step's dense output by brentq, as scipy's solve_ivp does.
     """
+    from scipy.optimize import brentq
+
     found = []
     sol = None
     for event, kind in events:
