@@ -1,6 +1,8 @@
 """Where a recording goes: an .rrd file first, then checked live sinks (connect, spawn, serve).
 
 A failing live sink never costs the file: it is written first, and the error names it.
+Rerun itself (~0.3 s to import) is imported where a recording is made, so that importing this
+module for `RerunError` or `check_writable` (the CLI's parser and checks do) costs nothing.
 """
 
 from __future__ import annotations
@@ -15,18 +17,20 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from time import monotonic, sleep
-
-import rerun as rr
-import rerun.blueprint as rrb
+from typing import TYPE_CHECKING
 
 from analytic.errors import UnicycleError
 from unicycle_mj.files import commit, temp_path_beside
+
+if TYPE_CHECKING:
+    import rerun as rr
+    import rerun.blueprint as rrb
 
 APPLICATION_ID = "unicycle-mj"
 VIEWER_PORT = 9876
 """The port of a viewer started with ``spawn`` (Rerun's default)."""
 
-Writer = Callable[[rr.RecordingStream], None]
+Writer = Callable[["rr.RecordingStream"], None]
 """Logs the data (not the blueprint) to a recording stream."""
 
 
@@ -68,6 +72,8 @@ def send(
         RerunError: an unwritable file, a dead ``connect_url``, a viewer that cannot start, a
             port that cannot be bound (the message names the kept file).
     """
+    import rerun as rr
+
     if spawn and serve and port == VIEWER_PORT:
         raise RerunError(f"spawn and serve both want port {port}; serve on another port")
     if path is not None:
@@ -201,6 +207,8 @@ def file_recording(path: str | Path, application_id: str = APPLICATION_ID):
 
     The stream writes to a temp file beside ``path``, renamed onto it once finished (flushed and
     disconnected): an error or a kill leaves the old file untouched."""
+    import rerun as rr
+
     check_writable(path)
     rec = rr.RecordingStream(application_id)
     temp = temp_path_beside(path)
