@@ -9,6 +9,8 @@ look alike.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -18,7 +20,7 @@ import rerun as rr
 from analytic.params import Parameters
 from analytic.trajectory import Trajectory
 from unicycle_mj.comparison import entity_part
-from unicycle_mj.sim.model import GROUND
+from unicycle_mj.sim.model import DEFAULT_SETTINGS, GROUND, MujocoSettings, load_model
 from unicycle_mj.sim.state import rotation_from_quat, to_mujoco
 
 TIMELINE = "time"
@@ -30,6 +32,20 @@ _G = mujoco.mjtGeom
 def time_columns(t: np.ndarray) -> list[rr.TimeColumn]:
     """The index of a bulk ``send_columns``: the sample times ``t`` [s] on `TIMELINE`."""
     return [rr.TimeColumn(TIMELINE, duration=t)]
+
+
+def log_series(
+    rec: rr.RecordingStream,
+    entity: str,
+    times: Sequence[rr.TimeColumn] | None,
+    values: np.ndarray | None,
+    style: rr.SeriesLines,
+) -> None:
+    """One plotted signal: its line ``style`` (static), then ``values`` at ``times`` in one
+    column batch (none if ``times`` is None: a run without samples still gets its legend)."""
+    rec.log(entity, style, static=True)
+    if times is not None:
+        rec.send_columns(entity, times, rr.Scalars.columns(scalars=values))
 
 
 @dataclass(frozen=True)
@@ -144,10 +160,13 @@ def body_poses(
     qpos = np.atleast_2d(np.asarray(qpos, dtype=float))
     n = len(qpos)
     xpos, xquat = np.empty((n, model.nbody, 3)), np.empty((n, model.nbody, 4))
-    for k in range(n):
-        data.qpos[:] = qpos[k]
-        mujoco.mj_kinematics(model, data)
-        xpos[k], xquat[k] = data.xpos, data.xquat
+    # the MjData arrays bound once: views of its buffers, valid as long as ``data`` lives
+    q, p_all, q_all, kinematics = data.qpos, data.xpos, data.xquat, mujoco.mj_kinematics
+    for k, row in enumerate(qpos):
+        q[:] = row
+        kinematics(model, data)
+        xpos[k] = p_all
+        xquat[k] = q_all
     out = {}
     for node in nodes:
         p, q = xpos[:, node.body_id], xquat[:, node.body_id]
@@ -158,6 +177,39 @@ def body_poses(
             q = _quat_mul(conj, q)
         out[node.body_id] = (p, q)
     return out
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """What every model of a comparison is drawn from: the compiled MJCF model, its body tree
+    (`body_tree`) and the static shapes of its visual geoms (`drawable_geoms`)."""
+
+    model: mujoco.MjModel
+    nodes: list[BodyNode]
+    geometry: list[tuple[str, list]]
+
+
+def drawing(params: Parameters, settings: MujocoSettings | None) -> Drawing:
+    """The `Drawing` of the unicycle for ``params`` and ``settings`` (MuJoCo's own, default if
+    None). The packaged model is compiled once per process for equal (params, settings) and only
+    read afterwards; a user's MJCF file (``settings.mjcf``) is read again every time, so that an
+    edit shows."""
+    settings = settings or DEFAULT_SETTINGS
+    if settings.mjcf is None:
+        try:
+            return _packaged_drawing(params, settings)
+        except TypeError:  # unhashable settings (a field holding a list): no cache
+            pass
+    return _drawing(params, settings)
+
+
+def _drawing(params: Parameters, settings: MujocoSettings) -> Drawing:
+    model = load_model(params, settings=settings)
+    nodes = body_tree(model)
+    return Drawing(model, nodes, drawable_geoms(model, nodes))
+
+
+_packaged_drawing = functools.lru_cache(maxsize=8)(_drawing)
 
 
 def drawable_geoms(model: mujoco.MjModel, nodes: list[BodyNode]) -> list[tuple[str, list]]:
@@ -182,12 +234,14 @@ def log_unicycle(
     geometry: list[tuple[str, list]],
     tr: Trajectory,
     params: Parameters,
+    times: Sequence[rr.TimeColumn] | None = None,
 ) -> None:
-    """Static geometry and per-sample body poses of ``tr`` drawn from the MJCF model."""
+    """Static geometry and per-sample body poses of ``tr`` drawn from the MJCF model
+    (``times``: `time_columns` of ``tr.time``, if made already)."""
     for entity, parts in geometry:
         rec.log(f"{root}/{entity}", *parts, static=True)
     poses = body_poses(model, nodes, to_mujoco(tr.state, params)[0])
-    t = time_columns(tr.time)
+    t = time_columns(tr.time) if times is None else times
     for node in nodes:
         pos, quat = poses[node.body_id]
         rec.send_columns(

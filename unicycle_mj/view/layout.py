@@ -32,12 +32,12 @@ import rerun.blueprint as rrb
 
 from unicycle_mj.comparison import Comparison, run_prefixes
 from unicycle_mj.deviation import SIGNALS, UNITS
-from unicycle_mj.sim.model import DEFAULT_SETTINGS, WHEEL, load_model
+from unicycle_mj.sim.model import WHEEL
 from unicycle_mj.view.geometry import (
     TIMELINE,
-    body_tree,
-    drawable_geoms,
+    drawing,
     log_ground,
+    log_series,
     log_unicycle,
     time_columns,
 )
@@ -103,11 +103,11 @@ def log_comparisons(
 def log_comparison(rec: rr.RecordingStream, c: Comparison, prefix: str) -> None:
     """Log one comparison under ``/<prefix>`` (see the module docstring for the layout)."""
     # every model is drawn from the MJCF geometry (MuJoCo's own file if it ran)
-    model = load_model(c.scenario.params, settings=c.settings.get("mujoco") or DEFAULT_SETTINGS)
-    nodes = body_tree(model)
-    geometry = drawable_geoms(model, nodes)
+    drawn = drawing(c.scenario.params, c.settings.get("mujoco"))
+    model = drawn.model
     path_xy = desired_path(c)
     offsets = {n: model_offset(c, n) for n in c.models}
+    times: dict[str, list[rr.TimeColumn] | None] = {}  # per model, shared by all its columns
     log_ground(rec, prefix, model, np.vstack([path_xy + np.asarray(o[:2]) for o in offsets.values()]))
     for k, (name, tr) in enumerate(c.runs.items()):
         root = f"{prefix}/{name}"
@@ -119,19 +119,13 @@ def log_comparison(rec: rr.RecordingStream, c: Comparison, prefix: str) -> None:
             rr.LineStrips3D([strip], colors=PATH_COLOR, radii=0.008, labels=name),
             static=True,
         )
+        t = time_columns(tr.time) if len(tr) else None
+        times[name] = t
+        style = rr.SeriesLines(colors=color, names=name, widths=5.0 if name == c.reference else 2.0)
         for key in SERIES:
-            rec.log(
-                f"{root}/{key}",
-                rr.SeriesLines(
-                    colors=color, names=name, widths=5.0 if name == c.reference else 2.0
-                ),
-                static=True,
-            )
-        if len(tr) == 0:
+            log_series(rec, f"{root}/{key}", t, tr.signal(key) if t else None, style)
+        if t is None:
             continue
-        t = time_columns(tr.time)
-        for key in SERIES:
-            rec.send_columns(f"{root}/{key}", t, rr.Scalars.columns(scalars=tr.signal(key)))
         cp = np.column_stack([tr.contact_point, np.full(len(tr), 2e-3)])
         rec.send_columns(
             f"{root}/track", t, rr.Points3D.columns(positions=cp).partition([1] * len(tr))
@@ -139,24 +133,20 @@ def log_comparison(rec: rr.RecordingStream, c: Comparison, prefix: str) -> None:
         rec.log(
             f"{root}/track", rr.Points3D.from_fields(colors=color, radii=TRACK_RADIUS), static=True
         )
-        log_unicycle(rec, f"{root}/unicycle", model, nodes, geometry, tr, c.scenario.params)
-    log_reaction(rec, c, prefix)
+        log_unicycle(
+            rec, f"{root}/unicycle", model, drawn.nodes, drawn.geometry, tr, c.scenario.params, t
+        )
+    log_reaction(rec, c, prefix, times)
     for name, dev in c.deviations.items():
+        t = time_columns(dev.time) if len(dev.time) else None
         for key in SIGNALS:
-            entity = f"{prefix}/deviation/{name}/{key}"
-            rec.log(
-                entity,
-                rr.SeriesLines(
-                    colors=SIGNAL_COLORS.get(key, NEUTRAL),
-                    names=f"{name}: {key} [{UNITS.get(key, '')}]",
-                    widths=1.5,
-                ),
-                static=True,
+            style = rr.SeriesLines(
+                colors=SIGNAL_COLORS.get(key, NEUTRAL),
+                names=f"{name}: {key} [{UNITS.get(key, '')}]",
+                widths=1.5,
             )
-            if len(dev.time):
-                rec.send_columns(
-                    entity, time_columns(dev.time), rr.Scalars.columns(scalars=dev.series[key])
-                )
+            values = dev.series[key] if t else None
+            log_series(rec, f"{prefix}/deviation/{name}/{key}", t, values, style)
 
 
 def desired_path(c: Comparison) -> np.ndarray:

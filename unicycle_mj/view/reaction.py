@@ -15,13 +15,15 @@ The deviations of N, F_lon, F_lat from the reference are the layout's
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
 from unicycle_mj.comparison import Comparison
 from unicycle_mj.deviation import REACTION_SETTLE, REACTION_SIGNALS
-from unicycle_mj.view.geometry import time_columns
+from unicycle_mj.view.geometry import log_series, time_columns
 from unicycle_mj.view.palette import model_color
 
 REACTION_SERIES = {
@@ -41,37 +43,36 @@ def friction_coefficient(c: Comparison) -> float | None:
     return None if settings is None else float(settings.friction)
 
 
-def log_reaction(rec: rr.RecordingStream, c: Comparison, prefix: str) -> None:
-    """Log each model's contact force and its friction cone under ``/<prefix>``."""
+def log_reaction(
+    rec: rr.RecordingStream,
+    c: Comparison,
+    prefix: str,
+    times: Mapping[str, Sequence[rr.TimeColumn] | None] | None = None,
+) -> None:
+    """Log each model's contact force and its friction cone under ``/<prefix>`` (``times``:
+    each model's `time_columns`, if made already)."""
     mu = friction_coefficient(c)
     for k, (name, tr) in enumerate(c.runs.items()):
         if tr.reaction is None:
             continue
         root = f"{prefix}/{name}/reaction"
         color = model_color(name, k)
-        width = 4.0 if name == c.reference else 2.0
+        style = rr.SeriesLines(colors=color, names=name, widths=4.0 if name == c.reference else 2.0)
+        if times is not None and name in times:
+            t = times[name]
+        else:
+            t = time_columns(tr.time) if len(tr) else None
         for key in REACTION_SERIES:
-            rec.log(f"{root}/{key}", rr.SeriesLines(colors=color, names=name, widths=width),
-                    static=True)
+            log_series(rec, f"{root}/{key}", t, tr.signal(key) if t else None, style)
         if mu is not None:
-            rec.log(
-                f"{root}/{CONE}",
-                rr.SeriesLines(colors=color, names=f"{name}: mu N (mu = {mu:g})", widths=1.0),
-                static=True,
+            cone = mu * np.asarray(tr.reaction.normal, dtype=float) if t else None
+            cone_style = rr.SeriesLines(
+                colors=color, names=f"{name}: mu N (mu = {mu:g})", widths=1.0
             )
-        if len(tr) == 0:
-            continue
-        t = time_columns(tr.time)
-        for key in REACTION_SERIES:
-            rec.send_columns(f"{root}/{key}", t, rr.Scalars.columns(scalars=tr.signal(key)))
-        if mu is not None:
-            cone = mu * np.asarray(tr.reaction.normal, dtype=float)
-            rec.send_columns(f"{root}/{CONE}", t, rr.Scalars.columns(scalars=cone))
+            log_series(rec, f"{root}/{CONE}", t, cone, cone_style)
         slip = tr.extras.get(SLIP)
-        if slip is not None:
-            rec.log(f"{root}/{SLIP}", rr.SeriesLines(colors=color, names=name, widths=width),
-                    static=True)
-            rec.send_columns(f"{root}/{SLIP}", t, rr.Scalars.columns(scalars=slip))
+        if slip is not None and t:
+            log_series(rec, f"{root}/{SLIP}", t, slip, style)
 
 
 def reaction_row(prefix: str, run: Comparison | None = None) -> rrb.Container:
