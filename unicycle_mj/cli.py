@@ -1064,7 +1064,12 @@ def entry() -> NoReturn:
     flushed and closed, viewers separate processes), so tearing down every module and Rerun's
     threads (0.2-0.4 s) only delays the shell; the standard streams are flushed first. An
     exception `main` does not handle still ends the process the ordinary way (traceback).
+
+    MuJoCo's OpenGL rendering is switched off unless ``MUJOCO_GL`` says otherwise: no command
+    renders with MuJoCo (pictures come from the Rerun viewer), and ``import mujoco`` then skips
+    loading GLFW (~0.06-0.1 s of every start).
     """
+    os.environ.setdefault("MUJOCO_GL", "disable")
     code = main()
     for stream in (sys.stdout, sys.stderr):
         try:
