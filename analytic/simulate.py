@@ -13,7 +13,6 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from analytic import compiled
 from analytic.controllers import Controller, default_controller
@@ -327,6 +326,8 @@ def _event(events, solver: DOP853, y_prev: np.ndarray, t_prev: float):
 
     Located on the step's dense output by brentq, as scipy's solve_ivp does.
     """
+    from scipy.optimize import brentq
+
     found = []
     sol = None
     for event, kind in events:
