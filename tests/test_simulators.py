@@ -70,3 +70,32 @@ def test_a_third_simulator_is_one_registration(monkeypatch):
     c = run_models(CASES["lane_change"], models=("analytic", "shifted"))
     assert c.deviations["shifted"].signals["lateral_error"].max_abs == pytest.approx(1e-3)
     assert c.report()["models"]["shifted"]["status"] == "ok"
+
+
+def test_mujoco_runs_share_one_compiled_model_and_match_a_fresh_compile(tmp_path):
+    """The registry reuses the compiled packaged model per (params, settings); a run on it is
+    the run on a model compiled for it alone, and a user's MJCF file is compiled every time."""
+    import shutil
+    from dataclasses import replace
+
+    from analytic.controllers import default_controller
+    from unicycle_mj.sim.model import DEFAULT_MJCF, DEFAULT_SETTINGS
+    from unicycle_mj.sim.simulate import simulate
+    from unicycle_mj.simulators import compiled_model
+
+    sc = CASES["lane_change"]
+    ctrl = default_controller(sc)
+    SIMULATORS["mujoco"].simulate(sc, ctrl, DEFAULT_SETTINGS)
+    shared = SIMULATORS["mujoco"].simulate(sc, ctrl, DEFAULT_SETTINGS)  # on a used model
+    model = compiled_model(sc.params, DEFAULT_SETTINGS)
+    assert compiled_model(sc.params, replace(DEFAULT_SETTINGS)) is model  # equal settings
+    assert compiled_model(sc.params, replace(DEFAULT_SETTINGS, friction=0.5)) is not model
+    fresh = simulate(sc, ctrl, DEFAULT_SETTINGS)
+    np.testing.assert_array_equal(shared.force, fresh.force)
+    np.testing.assert_array_equal(np.array(shared.state), np.array(fresh.state))
+    np.testing.assert_array_equal(np.array(shared.reaction), np.array(fresh.reaction))
+    own = tmp_path / "unicycle.xml"
+    shutil.copy(DEFAULT_MJCF, own)
+    before = compiled_model.cache_info()
+    SIMULATORS["mujoco"].simulate(sc, ctrl, replace(DEFAULT_SETTINGS, mjcf=str(own)))
+    assert compiled_model.cache_info() == before
