@@ -108,3 +108,29 @@ def test_sweep_over_controller_physical_and_mujoco_keys():
         axes_from_options(vary=["params.point_mass"])
     with pytest.raises(InvalidInputError, match="params.mass"):
         grid(base, axes_from_options(vary=["params.mass=1,2"]))
+
+
+@pytest.mark.parametrize("controller", ["pole-placement", "lqr"])
+def test_a_point_reaches_a_worker_built(monkeypatch, controller):
+    """A pickled point carries its build (every path type, each controller type): the worker
+    flies the parent's scenario and controller and does not build the point again."""
+    import pickle
+
+    import unicycle_mj.studies.sweep as sweep
+    from unicycle_mj.comparison import describe_scenario
+    from unicycle_mj.targets import path_type_cases
+
+    specs = [
+        {"name": kind, "speed": sc.speed, "duration": sc.t_end, "path": sc.path.describe(),
+         "controller": {"type": controller}}
+        for kind, sc in path_type_cases().items()
+    ]
+    points = [grid(spec, {"speed": [spec["speed"]]})[0] for spec in specs]
+    sent = pickle.dumps(points)  # built by grid()
+    monkeypatch.setattr(sweep, "build", lambda *a, **k: pytest.fail("built again"))
+    for here, there in zip(points, pickle.loads(sent), strict=True):
+        assert there.values == here.values and there.spec == here.spec
+        m, w = here.maneuver, there.maneuver
+        assert describe_scenario(w.scenario) == describe_scenario(m.scenario)
+        assert w.models == m.models and w.settings == m.settings
+        assert pickle.dumps(w.controller) == pickle.dumps(m.controller)

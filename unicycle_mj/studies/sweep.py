@@ -164,7 +164,8 @@ class SweepPoint:
 
     @property
     def maneuver(self) -> Maneuver:
-        """The point built (once; the build is not pickled to workers)."""
+        """The point built (once: a worker receives the build with the point, so it does not
+        build it again)."""
         built = self.__dict__.get("_maneuver")
         if built is None:
             built = build(self.spec, source=f"sweep point {self.values}")
@@ -172,7 +173,10 @@ class SweepPoint:
         return built
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"values": self.values, "spec": self.spec}
+        state = {"values": self.values, "spec": self.spec}
+        if "_maneuver" in self.__dict__:  # unpickling it is ~20 x faster than building it
+            state["_maneuver"] = self.__dict__["_maneuver"]
+        return state
 
     def label(self) -> dict[str, Any]:
         """The point as JSON: each axis value (six equal poles shown as one number)."""
