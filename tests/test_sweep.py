@@ -134,3 +134,18 @@ def test_a_point_reaches_a_worker_built(monkeypatch, controller):
         assert describe_scenario(w.scenario) == describe_scenario(m.scenario)
         assert w.models == m.models and w.settings == m.settings
         assert pickle.dumps(w.controller) == pickle.dumps(m.controller)
+
+
+def test_the_local_pool_forks_only_a_single_threaded_linux_process(monkeypatch):
+    import threading
+
+    import unicycle_mj.studies.sweep as sweep
+
+    monkeypatch.setattr(sweep.sys, "platform", "linux")
+    monkeypatch.setattr(sweep.threading, "active_count", lambda: 1)
+    assert sweep.pool_context().get_start_method() == "fork"
+    monkeypatch.setattr(sweep.threading, "active_count", lambda: 2)
+    assert sweep.pool_context() is None  # the platform's default start method
+    monkeypatch.setattr(sweep.threading, "active_count", threading.active_count)
+    monkeypatch.setattr(sweep.sys, "platform", "darwin")
+    assert sweep.pool_context() is None
