@@ -287,9 +287,9 @@ def _worker_init() -> None:
 def pool_context() -> multiprocessing.context.BaseContext | None:
     """How a local pool starts its workers: forked on Linux from a process running one thread
     (the workers start with this process's imports), else the platform's default (a fork of a
-    multi-threaded process may deadlock). Measured on a 20-point sweep on 2 workers from a
-    process that imported this module (the CLI): 4.8 s forked, 5.9 s from a fork server
-    (Python 3.14's default on Linux), 6.5 s spawned."""
+    multi-threaded process may deadlock). Workers from a fork server (Python 3.14's default on
+    Linux) or spawned import the package again, each: ``python benchmarks/sweep_parts.py
+    --start-methods`` measures the sweep by start method."""
     if sys.platform.startswith("linux") and threading.active_count() == 1:
         return multiprocessing.get_context("fork")
     return None
