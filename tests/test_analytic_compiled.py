@@ -118,6 +118,8 @@ def check(sc: Scenario, ctrl: PolePlacement | None) -> str:
     values within `FACTOR` x the run's sensitivity or `FLOOR`); return the status kind."""
     a = simulate(sc, ctrl, loop="compiled")
     b = simulate(sc, ctrl, loop="python")
+    if b.status.kind == "diverged" or a.status.kind == "diverged":
+        return _check_runaway(sc, ctrl, a, b)
     x0 = sc.initial_state()
     sensitivity = dict.fromkeys(FLOOR, 0.0)
     nudges = (x0._replace(w2=float(np.nextafter(x0.w2, np.inf))), x0._replace(tilt=x0.tilt + 1e-15))
@@ -136,6 +138,29 @@ def check(sc: Scenario, ctrl: PolePlacement | None) -> str:
     if not b.status.ok:
         assert a.status.message.split(" at t = ")[0] == b.status.message.split(" at t = ")[0]
         assert set(a.status.state) == set(b.status.state)
+    return b.status.kind
+
+
+def _check_runaway(sc: Scenario, ctrl, a, b) -> str:
+    """A run that diverges (a sampled loop made unstable by a long hold: states to 1e16, or
+    the integrator's step underflows). The rounding each right-hand side adds is amplified
+    from every step on, not only from the start, so the ending (which sample, fell or
+    diverged) is not reproducible to round-off: both loops must fail, and agree within `FACTOR`
+    x the drift of the Python loop started one ulp higher in w2(0) (or `FLOOR`) at every
+    sample while that drift is below 1e-6."""
+    assert not a.status.ok and not b.status.ok, (a.status, b.status)
+    x0 = sc.initial_state()
+    c = simulate(dataclasses.replace(sc, initial=x0._replace(
+        w2=float(np.nextafter(x0.w2, np.inf)))), ctrl, loop="python")
+    n = min(len(a), len(b), len(c))
+    rows = [np.vstack([*t.state, *t.path])[:, :n] for t in (a, b, c)]
+    scale = max(1.0, float(np.abs(rows[1][:, 0]).max()))
+    gap = np.max(np.abs(rows[0] - rows[1]), axis=0) / scale  # compiled - Python, per sample
+    drift = np.max(np.abs(rows[2] - rows[1]), axis=0) / scale  # one ulp amplified, per sample
+    # measured on a runaway held loop: gap ~40 x drift all the way from 1e-13 to 1
+    window = drift <= 1e-6
+    assert np.all((gap <= np.maximum(FLOOR["state"], FACTOR * drift))[window])
+    event("runaway: both loops fail")
     return b.status.kind
 
 
