@@ -157,7 +157,9 @@ def _check_runaway(sc: Scenario, ctrl, a, b) -> str:
     scale = max(1.0, float(np.abs(rows[1][:, 0]).max()))
     gap = np.max(np.abs(rows[0] - rows[1]), axis=0) / scale  # compiled - Python, per sample
     drift = np.max(np.abs(rows[2] - rows[1]), axis=0) / scale  # one ulp amplified, per sample
-    # measured on a runaway held loop: gap ~40 x drift all the way from 1e-13 to 1
+    # measured on a runaway held loop: gap ~40 x drift all the way from 1e-13 to 1 (the
+    # running max: a difference that passes through zero at a sample still counts)
+    drift = np.maximum.accumulate(drift)
     window = drift <= 1e-6
     assert np.all((gap <= np.maximum(FLOOR["state"], FACTOR * drift))[window])
     event("runaway: both loops fail")
