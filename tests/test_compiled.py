@@ -14,6 +14,7 @@ import warnings
 import zipfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, example, given, note, settings
@@ -32,8 +33,10 @@ from analytic.presets import preset
 from analytic.scenario import ControlMode, Scenario
 from analytic.state import State
 from unicycle_mj.sim import compiled
-from unicycle_mj.sim.model import DEFAULT_SETTINGS, load_model
-from unicycle_mj.sim.simulate import simulate
+from unicycle_mj.sim.contact import ContactReader
+from unicycle_mj.sim.model import DEFAULT_SETTINGS, INTEGRATORS, MujocoSettings, load_model
+from unicycle_mj.sim.simulate import simulate, split_step
+from unicycle_mj.sim.state import write_state
 
 REPO = Path(__file__).resolve().parent.parent
 PARITY = 1e-9
@@ -124,8 +127,8 @@ def _same(a, b) -> None:
 
 
 def _same_reaction(a, b) -> None:
-    """The C replay and `ContactReader.replay`: the same MuJoCo calls and float operations in
-    the same order, so the same bits."""
+    """The contact force each loop reads in its run (C and `ContactReader.reaction`): the same
+    MuJoCo calls and float operations in the same order, so the same bits."""
     for u, v in zip(a, b, strict=True):
         np.testing.assert_array_equal(u, v)
 
@@ -168,24 +171,43 @@ def test_falls_and_presets_agree(control):
         assert a.status.kind == kind
 
 
-def test_the_c_replay_is_the_contact_readers():
-    """The compiled path's contact force (C) against `ContactReader.replay`, on the states of a
-    run pushed off ideal rolling with random forces (so that the reactions vary)."""
-    from unicycle_mj.sim.contact import ContactReader
-
-    sc = dataclasses.replace(preset("paper-fast"), duration=1.0)
-    tr = simulate(sc, model=MODEL, loop="compiled")
-    assert tr.status.ok and np.all(tr.reaction.normal[1:] > 0)
-    rng = np.random.default_rng(0)
-    from unicycle_mj.sim.state import to_mujoco
-
-    qpos, qvel = to_mujoco(tr.state, sc.params)
-    qvel = qvel + rng.normal(0.0, 0.05, qvel.shape)  # off the ideal rolling: the forces vary
-    u = tr.force + rng.normal(0.0, 5.0, tr.force.shape)
-    a = ContactReader(MODEL).replay(qpos, qvel, u)
-    b = compiled.replay_reactions(MODEL, qpos, qvel, u)
-    _same_reaction(a, b)
-    assert np.ptp(a.lateral) > 1.0
+@pytest.mark.parametrize("fwdinv", [False, True])
+@pytest.mark.parametrize("integrator", sorted(INTEGRATORS))
+def test_the_split_step_is_mj_step(integrator, fwdinv):
+    """Both loops read a sample's contact force inside the first step from it, running mj_step
+    split after its mj_forward (`split_step`, in Python and in C): over many steps of a run
+    pushed by a varying force, the same qpos, qvel and time as mj_step, bit for bit (a MuJoCo
+    whose mj_step calls change fails here). The reactions read are those of a forward
+    computation at the step's start (`ContactReader.reaction` after mj_forward)."""
+    sc = preset("paper-fast")
+    m = load_model(sc.params, settings=MujocoSettings(integrator=integrator))
+    if fwdinv:
+        m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_FWDINV)
+    reader = ContactReader(m)
+    runs = [mujoco.MjData(m) for _ in range(4)]  # mj_step, Python split, C split, mj_forward
+    for d in runs:
+        write_state(d, sc.initial_state(), sc.params)
+        mujoco.mj_forward(m, d)
+    step, python, c, forward = runs
+    rng = np.random.default_rng(1)
+    reaction = np.zeros(3)
+    for k in range(1500):
+        u = float(rng.normal(0.0, 20.0))
+        for d in runs:
+            d.ctrl[0] = u
+        forward.qpos[:], forward.qvel[:], forward.time = step.qpos, step.qvel, step.time
+        forward.qacc_warmstart[:] = step.qacc_warmstart
+        mujoco.mj_forward(m, forward)
+        mujoco.mj_step(m, step)
+        r_python = split_step(m, python, reader)
+        compiled.split_step(m, c, reaction)
+        assert tuple(r_python) == tuple(reaction.tolist()) == tuple(reader.reaction(forward)), k
+        for d in (python, c):
+            np.testing.assert_array_equal(d.qpos, step.qpos)
+            np.testing.assert_array_equal(d.qvel, step.qvel)
+            assert d.time == step.time
+    assert step.time > 1.0 and not np.any(step.warning.number)
+    assert np.ptp(step.qvel) > 1.0  # the run moved
 
 
 # ----------------------------------------------------------------------------- fallbacks

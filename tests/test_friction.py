@@ -97,21 +97,29 @@ def test_contact_force_within_the_relative_targets(all_runs, name, mode):
 
 
 def test_recording_the_contact_force_leaves_the_trajectory_bit_identical(monkeypatch):
-    import unicycle_mj.sim.compiled as compiled
+    import mujoco
+
     import unicycle_mj.sim.contact as contact
+    import unicycle_mj.sim.simulate as sim
     from analytic.reaction import GroundReaction
 
     sc = dataclasses.replace(preset("paper-fast"), duration=1.0)
-    with_force = simulate_mujoco(sc)
-    # both routes off: the Python one (per sample) and the compiled loop's C replay
-    monkeypatch.setattr(contact.ContactReader, "sample", lambda self, data, u: (0.0, 0.0, 0.0))
-    monkeypatch.setattr(compiled, "replay_reactions",
-                        lambda m, qpos, qvel, u: GroundReaction(*np.zeros((3, len(u)))))
-    without = simulate_mujoco(sc)
-    for x, y in zip(with_force.state, without.state, strict=True):
-        np.testing.assert_array_equal(x, y)
-    np.testing.assert_array_equal(with_force.force, without.force)
-    assert np.any(with_force.reaction.normal > 0) and not np.any(without.reaction.normal)
+    with_force = [simulate_mujoco(sc, loop=loop) for loop in ("compiled", "python")]
+
+    # no force read: plain mj_step where the loop splits it (the C split is checked against
+    # mj_step in tests/test_compiled.py), no reaction at the last sample
+    def plain(m, d, reader=None):
+        mujoco.mj_step(m, d)
+        return GroundReaction(0.0, 0.0, 0.0)
+
+    monkeypatch.setattr(sim, "split_step", plain)
+    monkeypatch.setattr(contact.ContactReader, "reaction", lambda self, data: (0.0, 0.0, 0.0))
+    without = simulate_mujoco(sc, loop="python")
+    for tr in with_force:
+        for x, y in zip(tr.state, without.state, strict=True):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(tr.force, without.force)
+        assert np.any(tr.reaction.normal > 0) and not np.any(without.reaction.normal)
 
 
 def test_a_model_without_reaction_gives_null_deviations(runs):

@@ -16,7 +16,7 @@
 
 #include <mujoco/mujoco.h>
 
-#define UCM_VERSION 3
+#define UCM_VERSION 4
 
 enum { UCM_CONTINUOUS = 0, UCM_HELD = 1 };
 enum { UCM_PATH_PIECES = 0, UCM_PATH_STRAIGHT = 1, UCM_PATH_CIRCLE = 2 };
@@ -68,12 +68,15 @@ typedef struct {
   double* rec_margin;   // n_rows: 1 - kappa(s) eps at each sample
   double tilt_limit;    // a sample with |tilt| >= this is flagged (the run fell)
   double frame_margin;  // ... and one with 1 - kappa(s) eps <= this (the path frame singular)
+  double* rec_reaction;  // n_rows x 3: (N, F_lon, F_lat) at each sample
+  int contact_ids[3];   // the geoms wheel_contact and ground, the body wheel
   // ---- loop state
   int row;              // the next row to record
   int have_x;           // x holds a previous state (for unwrapping psi, phi)
   int have_hint;        // 0: no evaluation yet; 1: (t1, s1); 2: also (t0, s0)
   int cached;           // continuous: the next mjcb_control call is at the recorded state
   int error;            // a callback failed
+  int n_reactions;      // rows whose contact force has been read
   long long step;       // steps taken since the start
   double x[N_X];        // the last evaluated State
   double q[N_Q];        // its PathState
@@ -323,6 +326,75 @@ static int evaluate(ucm_ctx* c, const double* qp, const double* qv, double t) {
   return 0;
 }
 
+// ------------------------------------------------------------------------ the contact force
+
+// unicycle_mj.sim.contact.ContactReader.reaction: the wheel-ground reaction (N, F_lon, F_lat)
+// from the last forward computation in d. ids: the geoms wheel_contact and ground, the body
+// wheel.
+static void read_reaction(const mjModel* m, const mjData* d, int wheel_geom, int ground_geom,
+                          int wheel_body, double* o) {
+  // world_force: frame^T f summed over the wheel-ground contacts, signed for the wheel
+  double total[3] = {0.0, 0.0, 0.0}, local[6];
+  for (int i = 0; i < d->ncon; i++) {
+    const mjContact* con = d->contact + i;
+    int g0 = con->geom[0], g1 = con->geom[1];
+    if (!((g0 == wheel_geom && g1 == ground_geom) || (g0 == ground_geom && g1 == wheel_geom)))
+      continue;
+    mj_contactForce(m, d, i, local);
+    const mjtNum* fr = con->frame;
+    for (int j = 0; j < 3; j++) {
+      double w = fr[j] * local[0] + fr[3 + j] * local[1] + fr[6 + j] * local[2];
+      total[j] += g1 == wheel_geom ? w : -w;
+    }
+  }
+  // reaction: the wheel frame's x1 = y2 x e_z / |..| and y1 = e_z x x1 (y2 the axle)
+  const mjtNum* xm = d->xmat + 9 * (size_t)wheel_body;
+  double y2x = xm[1], y2y = xm[4];
+  double x1x = y2y, x1y = -y2x;
+  double norm = sqrt(x1x * x1x + x1y * x1y);
+  x1x /= norm;
+  x1y /= norm;
+  double y1x = -x1y, y1y = x1x;
+  o[0] = total[2];
+  o[1] = total[0] * x1x + total[1] * x1y + total[2] * 0.0;
+  o[2] = total[0] * y1x + total[1] * y1y + total[2] * 0.0;
+}
+
+// mj_step (engine_forward.c) split after its mj_forward, where d holds the forward computation
+// at the state the step starts from (with the control in force there): the contact force is
+// read into reaction (NaN if mj_checkPos or mj_checkVel rejected the state) when reaction is
+// not NULL. The same calls as mj_step, so the same bits (tests/test_compiled.py checks it for
+// every integrator the settings allow).
+static void split_step(const mjModel* m, mjData* d, const int* ids, double* reaction) {
+  int bad = d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number;
+  mj_checkPos(m, d);
+  mj_checkVel(m, d);
+  mj_forward(m, d);
+  if (reaction) {
+    if (d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number != bad) {
+      reaction[0] = reaction[1] = reaction[2] = NAN;
+    } else {
+      read_reaction(m, d, ids[0], ids[1], ids[2], reaction);
+    }
+  }
+  mj_checkAcc(m, d);
+  if (mjENABLED(mjENBL_FWDINV)) mj_compareFwdInv(m, d);
+  switch (m->opt.integrator) {
+    case mjINT_EULER:
+      mj_Euler(m, d);
+      break;
+    case mjINT_RK4:
+      mj_RungeKutta(m, d, 4);
+      break;
+    case mjINT_IMPLICIT:
+    case mjINT_IMPLICITFAST:
+      mj_implicit(m, d);
+      break;
+    default:  // not split (no other integrator in MujocoSettings): the step from the start
+      mj_step(m, d);
+  }
+}
+
 // ------------------------------------------------------------------------ the loop
 
 static _Thread_local ucm_ctx* active;
@@ -401,7 +473,13 @@ int ucm_advance(ucm_ctx* c, int n_steps) {
     memcpy(c->pre_qvel, d->qvel, 7 * sizeof(double));
     c->pre_time = d->time;
     if (c->mode == UCM_HELD) d->ctrl[c->actuator] = c->u;
-    mj_step(m, d);
+    if (c->n_reactions < c->row) {
+      // the first step from a sample: its mj_forward is the sample's, read its contact force
+      split_step(m, d, c->contact_ids, c->rec_reaction + 3 * (size_t)(c->row - 1));
+      c->n_reactions = c->row;
+    } else {
+      mj_step(m, d);
+    }
     c->step++;
     if (c->error) {
       rc = UCM_CALLBACK_ERROR;
@@ -419,56 +497,36 @@ int ucm_advance(ucm_ctx* c, int n_steps) {
   return rc;
 }
 
-// ------------------------------------------------------------------------ the contact force
-
-// unicycle_mj.sim.contact.ContactReader.replay: the wheel-ground reaction (N, F_lon, F_lat) at
-// each of n recorded samples, each through mj_forward in d (a data of its own, warm-started
-// from the previous sample) with ctrl[0] = u[k]; no control callback, MuJoCo's warnings
-// counted in d only. ids: the geoms wheel_contact and ground, the body wheel.
-void ucm_replay(const mjModel* m, mjData* d, const double* qpos, const double* qvel,
-                const double* u, int n, int wheel_geom, int ground_geom, int wheel_body,
-                double* out) {
+// The contact force at the last recorded sample if no step has read it (the run's end):
+// mj_forward there, with the control callback of the run (the sample's cached evaluation).
+void ucm_finish(ucm_ctx* c) {
+  if (c->row == 0 || c->n_reactions >= c->row) return;
+  const mjModel* m = c->m;
+  mjData* d = c->d;
   mjfGeneric previous_control = mjcb_control;
   void (*previous_warning)(const char*) = mju_user_warning;
-  mjcb_control = NULL;
+  ucm_ctx* previous_active = active;
   mju_user_warning = quiet;
-  for (int k = 0; k < n; k++) {
-    memcpy(d->qpos, qpos + (size_t)k * m->nq, m->nq * sizeof(double));
-    memcpy(d->qvel, qvel + (size_t)k * m->nv, m->nv * sizeof(double));
-    d->ctrl[0] = u[k];
-    mj_forward(m, d);
-    // world_force: frame^T f summed over the wheel-ground contacts, signed for the wheel
-    double total[3] = {0.0, 0.0, 0.0}, local[6];
-    for (int i = 0; i < d->ncon; i++) {
-      const mjContact* con = d->contact + i;
-      int g0 = con->geom[0], g1 = con->geom[1];
-      if (!((g0 == wheel_geom && g1 == ground_geom) || (g0 == ground_geom && g1 == wheel_geom)))
-        continue;
-      mj_contactForce(m, d, i, local);
-      const mjtNum* fr = con->frame;
-      for (int j = 0; j < 3; j++) {
-        double w = fr[j] * local[0] + fr[3 + j] * local[1] + fr[6 + j] * local[2];
-        total[j] += g1 == wheel_geom ? w : -w;
-      }
-    }
-    // reaction: the wheel frame's x1 = y2 x e_z / |..| and y1 = e_z x x1 (y2 the axle)
-    const mjtNum* xm = d->xmat + 9 * (size_t)wheel_body;
-    double y2x = xm[1], y2y = xm[4];
-    double x1x = y2y, x1y = -y2x;
-    double norm = sqrt(x1x * x1x + x1y * x1y);
-    x1x /= norm;
-    x1y /= norm;
-    double y1x = -x1y, y1y = x1x;
-    double* o = out + 3 * (size_t)k;
-    o[0] = total[2];
-    o[1] = total[0] * x1x + total[1] * x1y + total[2] * 0.0;
-    o[2] = total[0] * y1x + total[1] * y1y + total[2] * 0.0;
-  }
+  active = c;
+  mjcb_control = c->mode == UCM_CONTINUOUS ? control_callback : NULL;
+  if (c->mode == UCM_HELD) d->ctrl[c->actuator] = c->u;
+  mj_forward(m, d);
+  const int* ids = c->contact_ids;
+  read_reaction(m, d, ids[0], ids[1], ids[2], c->rec_reaction + 3 * (size_t)(c->row - 1));
+  c->n_reactions = c->row;
   mjcb_control = previous_control;
   mju_user_warning = previous_warning;
+  active = previous_active;
 }
 
 // ------------------------------------------------------------------------ test hooks
+
+// One mj_step as split_step runs it (reaction: NULL, or 3 values read after its mj_forward).
+void ucm_split_step(const mjModel* m, mjData* d, int wheel_geom, int ground_geom,
+                    int wheel_body, double* reaction) {
+  int ids[3] = {wheel_geom, ground_geom, wheel_body};
+  split_step(m, d, ids, reaction);
+}
 
 void ucm_frame(const ucm_ctx* c, double s, double* out) { frame(c, s, out); }
 

@@ -9,9 +9,11 @@ continuous mode the law is evaluated at every stage of RK4 (MuJoCo calls ``mjcb_
 each ``mj_forwardSkip``); in held mode every ``hold_steps`` steps.
 
 The C code also flags a recorded sample that needs the caller's check (not finite, off the
-path frame, fallen, MuJoCo warned), so that Python builds a report only there, and replays the
-contact force at the recorded samples after the run (`replay_reactions`: the calls and the
-float operations of `unicycle_mj.sim.contact.ContactReader.replay`, the same bits).
+path frame, fallen, MuJoCo warned), so that Python builds a report only there, and reads the
+contact force of each sample in the first step from it: mj_step split after its mj_forward
+(`split_step`, the calls of `unicycle_mj.sim.simulate.split_step` and the float operations of
+`unicycle_mj.sim.contact.ContactReader.reaction`, the same bits), with one mj_forward at the
+last sample (`CompiledLoop.finish`).
 
 Why C through ctypes: one small source file, no new dependency (a C compiler, which every
 platform that builds MuJoCo's Python wheels has); numba reached about the same speed but costs
@@ -55,13 +57,21 @@ from typing import Any
 import mujoco
 import numpy as np
 
-UCM_VERSION = 3
+UCM_VERSION = 4
 CONTINUOUS, HELD = 0, 1
 PATH_PIECES, PATH_STRAIGHT, PATH_CIRCLE = 0, 1, 2
 OK, WARNING, CALLBACK_ERROR, FLAGGED = 0, 1, 2, 3
 N_ROW = 16  # State (10), PathState (3), u, x_P', y_P'
 PIECE_FIELDS = 16
 N_GAUSS = 24
+SPLIT_INTEGRATORS = (
+    mujoco.mjtIntegrator.mjINT_EULER,
+    mujoco.mjtIntegrator.mjINT_RK4,
+    mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+)
+"""The integrators whose mj_step the loops run split after its mj_forward (all of
+`unicycle_mj.sim.model.INTEGRATORS`)."""
 _CFLAGS = ("-O2", "-std=c11", "-fPIC", "-shared", "-ffp-contract=off")
 _FRESNEL_SIGNATURE = b"void (double, double *, double *)"
 
@@ -175,11 +185,14 @@ class _Ctx(ctypes.Structure):
         ("rec_margin", _P),
         ("tilt_limit", ctypes.c_double),
         ("frame_margin", ctypes.c_double),
+        ("rec_reaction", _P),
+        ("contact_ids", ctypes.c_int * 3),
         ("row", ctypes.c_int),
         ("have_x", ctypes.c_int),
         ("have_hint", ctypes.c_int),
         ("cached", ctypes.c_int),
         ("error", ctypes.c_int),
+        ("n_reactions", ctypes.c_int),
         ("step", ctypes.c_longlong),
         ("x", ctypes.c_double * 10),
         ("q", ctypes.c_double * 3),
@@ -311,9 +324,11 @@ def load() -> ctypes.CDLL | None:
         lib.ucm_locate.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
                                    ctypes.c_int, ctypes.c_double, _P]
         lib.ucm_locate.restype = ctypes.c_int
-        lib.ucm_replay.argtypes = [ctypes.c_void_p, ctypes.c_void_p, _P, _P, _P, ctypes.c_int,
-                                   ctypes.c_int, ctypes.c_int, ctypes.c_int, _P]
-        lib.ucm_replay.restype = None
+        lib.ucm_finish.argtypes = [ctypes.c_void_p]
+        lib.ucm_finish.restype = None
+        lib.ucm_split_step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
+                                       ctypes.c_int, ctypes.c_int, _P]
+        lib.ucm_split_step.restype = None
         _LIB.fresnel = _fresnel_pointer()
         _LIB.lib = lib
     except (OSError, subprocess.SubprocessError, AttributeError) as e:
@@ -431,21 +446,28 @@ class CompiledLoop:
         qpos: np.ndarray,
         qvel: np.ndarray,
         margin: np.ndarray,
+        reaction: np.ndarray,
+        contact_ids: Sequence[int],
         tilt_limit: float = math.inf,
         frame_margin: float = -math.inf,
     ) -> None:
         lib = load()
         if lib is None:
             raise OSError(_LIB.reason)
-        for a, cols in ((rec, N_ROW), (qpos, model.nq), (qvel, model.nv)):
+        for a, cols in ((rec, N_ROW), (qpos, model.nq), (qvel, model.nv), (reaction, 3)):
             if a.dtype != np.float64 or not a.flags.c_contiguous or a.shape[1:] != (cols,):
                 raise ValueError("record arrays must be C-contiguous float64 (n, columns)")
         if model.nq != 8 or model.nv != 7:
             raise ValueError("the compiled loop needs the unicycle's layout (nq 8, nv 7)")
         if margin.dtype != np.float64 or margin.shape != (rec.shape[0],):
             raise ValueError("margin must be float64 of one value per row")
+        if reaction.shape[0] != rec.shape[0]:
+            raise ValueError("reaction must have one row per record row")
+        if model.opt.integrator not in SPLIT_INTEGRATORS:
+            raise ValueError(f"integrator {model.opt.integrator} is not one the loop can split")
         c, self._callback, self._errors = _new_ctx(table, global_project)
-        self._keep = (model, data, table, rec, qpos, qvel, margin)  # alive while C holds them
+        # alive while C holds them
+        self._keep = (model, data, table, rec, qpos, qvel, margin, reaction)
         c.m, c.d = model._address, data._address
         c.mode, c.hold_steps, c.actuator = mode, max(int(hold_steps), 1), actuator
         c.n_rows = rec.shape[0]
@@ -454,6 +476,8 @@ class CompiledLoop:
         c.gains[:] = tuple(gains)
         c.rec, c.rec_qpos = rec.ctypes.data_as(_P), qpos.ctypes.data_as(_P)
         c.rec_qvel, c.rec_margin = qvel.ctypes.data_as(_P), margin.ctypes.data_as(_P)
+        c.rec_reaction = reaction.ctypes.data_as(_P)
+        c.contact_ids[:] = tuple(contact_ids)
         self.ctx = c
         self._ptr = ctypes.addressof(c)
         self._advance = lib.ucm_advance
@@ -470,10 +494,10 @@ class CompiledLoop:
             _raise(self._errors, "the compiled loop ran past its record arrays")
         return rc
 
-    def reactions(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> Any:
-        """`unicycle_mj.sim.contact.ContactReader.replay` in C: the same MuJoCo calls and
-        arithmetic, in a data of its own, without the loop's control callback."""
-        return replay_reactions(self._model, qpos, qvel, u)
+    def finish(self) -> None:
+        """Read the contact force at the last recorded sample if no step has (one mj_forward
+        there, under the run's control)."""
+        self._lib.ucm_finish(self._ptr)
 
     @property
     def rows(self) -> int:
@@ -494,30 +518,27 @@ class CompiledLoop:
         return list(self.ctx.x), self.ctx.s1
 
 
-def replay_reactions(model: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray,
-                     u: np.ndarray) -> Any:
-    """`ContactReader.replay` (qpos (N, nq), qvel (N, nv), u (N,)) in C, as a GroundReaction.
+def split_step(model: mujoco.MjModel, data: mujoco.MjData,
+               reaction: np.ndarray | None = None) -> None:
+    """One ``mj_step`` as the C loop runs the first step from a sample (split after its
+    mj_forward, the contact force read into ``reaction`` (3,) there if given).
 
     Raises:
         OSError: the compiled library is unavailable.
     """
-    from analytic.reaction import GroundReaction
     from unicycle_mj.sim.contact import ContactReader
 
     lib = load()
     if lib is None:
         raise OSError(_LIB.reason)
-    n = len(u)
-    qp = np.ascontiguousarray(qpos, dtype=float).reshape(n, model.nq)
-    qv = np.ascontiguousarray(qvel, dtype=float).reshape(n, model.nv)
-    uu = np.ascontiguousarray(u, dtype=float)
     ids = ContactReader(model)
-    data = mujoco.MjData(model)
-    out = np.full((n, 3), np.nan)
-    lib.ucm_replay(model._address, data._address, qp.ctypes.data_as(_P), qv.ctypes.data_as(_P),
-                   uu.ctypes.data_as(_P), n, ids.wheel_geom, ids.ground_geom, ids.wheel_body,
-                   out.ctypes.data_as(_P))
-    return GroundReaction(*out.T)
+    out = None
+    if reaction is not None:
+        if reaction.dtype != np.float64 or reaction.shape != (3,):
+            raise ValueError("reaction must be float64 of shape (3,)")
+        out = reaction.ctypes.data_as(_P)
+    lib.ucm_split_step(model._address, data._address, ids.wheel_geom, ids.ground_geom,
+                       ids.wheel_body, out)
 
 
 def main() -> int:

@@ -11,7 +11,9 @@ geom[0]). Rotated to the world (frame^T f) and summed over the contacts between
 The contact forces are those of MuJoCo's last forward computation, so ``data`` must hold
 mj_forward's results for the state of interest. After mj_step they do not in general (with RK4
 they belong to the last stage, not to the state reached): `ContactReader.sample` runs
-mj_forward at the state and control it is given.
+mj_forward at the state and control it is given, and the closed loops read the force of each
+sample inside the first step from it, after that step's own mj_forward
+(`unicycle_mj.sim.simulate.split_step`).
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ class ContactReader:
         return np.array(self._world_force(data))
 
     def _world_force(self, data: mujoco.MjData) -> tuple[float, float, float]:
-        # in float arithmetic, the order of ucm_replay in _loop.c (the compiled path's replay)
+        # in float arithmetic, the order of read_reaction in _loop.c (the compiled loop's)
         fx = fy = fz = 0.0
         n = data.ncon
         if not n:

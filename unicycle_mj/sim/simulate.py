@@ -100,6 +100,61 @@ def check_settings(scenario: Scenario, settings: MujocoSettings) -> None:
     hold_steps(scenario.control, settings.timestep)
 
 
+_BAD_STATE = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL))
+_FWDINV = int(mujoco.mjtEnableBit.mjENBL_FWDINV)
+
+
+def _rk4(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    mujoco.mj_RungeKutta(m, d, 4)
+
+
+_INTEGRATE = {
+    int(mujoco.mjtIntegrator.mjINT_EULER): mujoco.mj_Euler,
+    int(mujoco.mjtIntegrator.mjINT_RK4): _rk4,
+    int(mujoco.mjtIntegrator.mjINT_IMPLICIT): mujoco.mj_implicit,
+    int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST): mujoco.mj_implicit,
+}
+"""mj_step's integrator call per integrator (engine_forward.c), for `split_step`."""
+
+
+def split_step(
+    m: mujoco.MjModel, d: mujoco.MjData, reader: ContactReader | None = None
+) -> GroundReaction | None:
+    """One ``mj_step`` split after its ``mj_forward``: mj_checkPos, mj_checkVel, mj_forward,
+    [the contact force read], mj_checkAcc, mj_compareFwdInv if enabled, the integrator; the
+    same calls as mj_step, so the same bits (tests/test_compiled.py checks it for every
+    integrator of `unicycle_mj.sim.model.INTEGRATORS`).
+
+    After its mj_forward, ``d`` holds the forward computation at the state the step starts
+    from, with the control in force there (mjcb_control is called in that mj_forward): the
+    sample's contact force, without a forward computation of its own. Returns the reaction
+    (`ContactReader.reaction`; NaN if MuJoCo rejected the state) when ``reader`` is given.
+
+    Raises:
+        ValueError: an integrator that is not one of those.
+    """
+    integrate = _INTEGRATE.get(int(m.opt.integrator))
+    if integrate is None:
+        raise ValueError(f"integrator {m.opt.integrator} cannot be split; expected one of "
+                         f"{sorted(_INTEGRATE)}")
+    number = d.warning.number
+    bad = number[_BAD_STATE[0]] + number[_BAD_STATE[1]]
+    mujoco.mj_checkPos(m, d)
+    mujoco.mj_checkVel(m, d)
+    mujoco.mj_forward(m, d)
+    reaction = None
+    if reader is not None:
+        if number[_BAD_STATE[0]] + number[_BAD_STATE[1]] != bad:
+            reaction = GroundReaction(math.nan, math.nan, math.nan)
+        else:
+            reaction = reader.reaction(d)
+    mujoco.mj_checkAcc(m, d)
+    if m.opt.enableflags & _FWDINV:
+        mujoco.mj_compareFwdInv(m, d)
+    integrate(m, d)
+    return reaction
+
+
 def _warnings(data: mujoco.MjData) -> dict[str, int]:
     """MuJoCo's warning counters that are non-zero, by name."""
     return {WARNING_NAMES[i]: int(c) for i, c in enumerate(data.warning.number) if c > 0}
@@ -187,13 +242,15 @@ def _ignore(_message: str) -> None:
 
 class _Records:
     """The per-sample arrays both loops write: (*State, *PathState, u, x_P', y_P'), MuJoCo's
-    qpos and qvel, and the path-frame margin 1 - kappa(s) eps."""
+    qpos and qvel, the path-frame margin 1 - kappa(s) eps and the contact force (N, F_lon,
+    F_lat)."""
 
     def __init__(self, n: int, m: mujoco.MjModel) -> None:
         self.rec = np.full((n, compiled.N_ROW), np.nan)
         self.qpos = np.full((n, m.nq), np.nan)
         self.qvel = np.full((n, m.nv), np.nan)
         self.margin = np.full(n, np.nan)
+        self.reaction = np.full((n, 3), np.nan)
 
 
 def _run(
@@ -232,12 +289,13 @@ def _run(
             if rc == WARNING:
                 status = _warning_status(scenario, d, stepper)
                 break
+        warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
+        # the contact force at each sample is read in the first step from it (`split_step`);
+        # at the last one recorded, where no step followed, by one mj_forward
+        stepper.finish()
     k_done = stepper.rows
     rec, qpos, qvel = out.rec[:k_done], out.qpos[:k_done], out.qvel[:k_done]
-    warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
-    # the contact force at each recorded sample, with the force applied there (after the run,
-    # in a data of its own: the loop's control callback is not called again)
-    reaction = stepper.reactions(qpos, qvel, rec[:, N_X + N_Q])
+    reaction = GroundReaction(*out.reaction[:k_done].T)
     return Trajectory(
         "mujoco",
         grid[:k_done],
@@ -277,10 +335,12 @@ def _compiled(
         compiled.warn_unavailable()
         return None
     path = scenario.path
+    reader = ContactReader(m)
     return compiled.CompiledLoop(
         m, d, table, lambda x, y: path._locate_scalar(x, y, None), gains,
         scenario.params.radius, compiled.HELD if scenario.control.held else compiled.CONTINUOUS,
-        hold, actuator, out.rec, out.qpos, out.qvel, out.margin, scenario.tilt_limit,
+        hold, actuator, out.rec, out.qpos, out.qvel, out.margin, out.reaction,
+        (reader.wheel_geom, reader.ground_geom, reader.wheel_body), scenario.tilt_limit,
         PATH_FRAME_MARGIN,
     )  # fmt: skip
 
@@ -311,6 +371,8 @@ class _PythonLoop:
         self.radius, self.locate = scenario.params.radius, scenario.path._locate_scalar
         self.force = ctrl.force
         self.rows = 0
+        self.n_reactions = 0  # rows whose contact force has been read
+        self.reader = ContactReader(m)
         self.step = 0
         self.cached = False  # the current state has just been evaluated (at a sample)
         self.x: State | None = None
@@ -395,6 +457,7 @@ class _PythonLoop:
         qpos, qvel, ctrl, warnings = d.qpos, d.qvel, d.ctrl, d.warning.number
         step, a, hold, held = mujoco.mj_step, self.actuator, self.hold, self.held
         k = self.step  # a local in the loop, written back
+        split = self.n_reactions < self.rows
         for _ in range(n_steps):
             qp, qv, t = qpos.tolist(), qvel.tolist(), d.time
             if held:
@@ -402,7 +465,12 @@ class _PythonLoop:
                     self.evaluate(qp, qv, t)
                 self.cached = False
                 ctrl[a] = self.u
-            step(m, d)
+            if split:  # the first step from a sample: its mj_forward is the sample's
+                split = False
+                self.out.reaction[self.rows - 1] = split_step(m, d, self.reader)
+                self.n_reactions = self.rows
+            else:
+                step(m, d)
             k += 1
             if any(warnings.tolist()):
                 self.step, self.pre = k, (qp, qv, t)
@@ -411,9 +479,16 @@ class _PythonLoop:
             self.step, self.pre = k, (qp, qv, t)
         return FLAGGED if self._record() else OK
 
-    def reactions(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> GroundReaction:
-        """The contact force at the recorded samples (`ContactReader.replay`)."""
-        return ContactReader(self.m).replay(qpos, qvel, u)
+    def finish(self) -> None:
+        """The contact force at the last recorded sample if no step has read it: one mj_forward
+        there, under the run's control (continuous: the sample's cached evaluation)."""
+        if self.rows == 0 or self.n_reactions >= self.rows:
+            return
+        if self.held:
+            self.d.ctrl[self.actuator] = self.u
+        mujoco.mj_forward(self.m, self.d)
+        self.out.reaction[self.rows - 1] = self.reader.reaction(self.d)
+        self.n_reactions = self.rows
 
     def pre_step(self) -> tuple[list[float], list[float], float]:
         return self.pre
