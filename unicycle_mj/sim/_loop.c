@@ -74,7 +74,7 @@ typedef struct {
   int row;              // the next row to record
   int have_x;           // x holds a previous state (for unwrapping psi, phi)
   int have_hint;        // 0: no evaluation yet; 1: (t1, s1); 2: also (t0, s0)
-  int cached;           // continuous: the next mjcb_control call is at the recorded state
+  int cached;           // x is the recorded state: its first stage or step reuses the law there
   int error;            // a callback failed
   int n_reactions;      // rows whose contact force has been read
   long long step;       // steps taken since the start
@@ -428,7 +428,7 @@ static int record(ucm_ctx* c) {
   double u_held = c->u;
   if (evaluate(c, d->qpos, d->qvel, d->time)) return UCM_CALLBACK_ERROR;
   if (!due) c->u = u_held;  // the recorded force is the applied one
-  if (c->mode == UCM_CONTINUOUS) c->cached = 1;
+  c->cached = 1;  // the first stage (continuous) or step (held) from here reuses it
   double* r = c->rec + (size_t)c->row * N_ROW;
   memcpy(r, c->x, N_X * sizeof(double));
   memcpy(r + N_X, c->q, N_Q * sizeof(double));
