@@ -17,12 +17,12 @@ under ``type``); `path_from_dict` rebuilds it exactly.
 
 from __future__ import annotations
 
-import bisect
 import cmath
 import inspect
 import itertools
 import math
 from abc import ABC, abstractmethod
+from bisect import bisect_right as _bisect_right
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
@@ -51,6 +51,7 @@ NEWTON_TOL = 1e-12
 """The projection's Newton iteration stops at |(P' - D) . tangent| <= NEWTON_TOL (1 + |x| + |y|) [m]."""
 NEWTON_MAX_ITER = 30
 _MIN_DENOMINATOR = 0.1  # floor of 1 - kappa eps in the Newton step (points near the evolute)
+_cos, _sin = math.cos, math.sin
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(24)
 _FRESNEL_CONDITION = 100.0  # a clothoid piece is integrated by quadrature beyond this (see below)
 # (node on [0, 1], weight) of the same rule, as floats for the scalar path
@@ -251,7 +252,7 @@ class Path(ABC):
         """(s, eps, psi_des(s)): Newton from ``hint``, else (or if it fails) the global search."""
         if hint is not None:
             s, tol = hint, NEWTON_TOL * (1.0 + abs(px) + abs(py))
-            frame, cos, sin = self._frame_scalar, math.cos, math.sin  # looked up once
+            frame, cos, sin, floor = self._frame_scalar, _cos, _sin, _MIN_DENOMINATOR  # once
             for _ in range(NEWTON_MAX_ITER):
                 x0, y0, psi, kappa = frame(s)
                 dx, dy = px - x0, py - y0
@@ -260,7 +261,7 @@ class Path(ABC):
                 if abs(along) <= tol:
                     return s, eps, psi  # psi is psi_des at the returned s: no extra evaluation
                 den = 1.0 - kappa * eps  # max(den, _MIN_DENOMINATOR), without the call
-                s += along / (_MIN_DENOMINATOR if _MIN_DENOMINATOR > den else den)
+                s += along / (floor if floor > den else den)
         s_arr, eps_arr = self._project_array(np.array([px]), np.array([py]), None)
         s = float(s_arr[0])
         return s, float(eps_arr[0]), self._frame_scalar(s)[2]
@@ -565,13 +566,13 @@ class _Piecewise:
     _pieces: list[_Clothoid]
 
     def _frame_scalar(self, s: float) -> tuple[float, float, float, float]:
-        i = bisect.bisect_right(self._starts, s) - 1
-        seg = self._pieces[0 if 0 > i else i]  # max(i, 0), without the call
+        i = _bisect_right(self._starts, s)  # the piece: i - 1, or 0 before every start
+        seg = self._pieces[i - 1 if i else 0]  # max(i - 1, 0), without the call
         return seg.evaluate_scalar(s - seg.s0)
 
     def curvature_scalar(self, s: float) -> float:
-        i = bisect.bisect_right(self._starts, s) - 1
-        seg = self._pieces[0 if 0 > i else i]
+        i = _bisect_right(self._starts, s)
+        seg = self._pieces[i - 1 if i else 0]
         return seg.k0 + seg.c * (s - seg.s0)
 
     def piece_table(self) -> tuple[list[float], list[_Clothoid]]:

@@ -58,6 +58,7 @@ N_X, N_Q = len(State._fields), len(PathState._fields)
 _ONE_RUN = threading.Lock()
 _tuple_new = tuple.__new__
 OK, WARNING, FLAGGED = compiled.OK, compiled.WARNING, compiled.FLAGGED
+_sin, _cos, _PI = math.sin, math.cos, math.pi
 
 
 def steps_per_sample(scenario: Scenario, timestep: float) -> int:
@@ -379,28 +380,35 @@ class _PythonLoop:
         self.q = PathState()
         self.u = 0.0
         self.xp = self.yp = 0.0
-        self.hint: list[float] = []  # t1, s1, t0, s0 of the last evaluations (at most 2)
+        # the hint's history: the last two evaluation times and s (n_hint of them so far)
+        self.n_hint = 0
+        self.t1 = self.s1 = self.t0 = self.s0 = 0.0
         self.pre: tuple[list[float], list[float], float] = ([], [], 0.0)
 
     # the law at one state: the same operations as evaluate() in _loop.c
     def evaluate(self, qp: list[float], qv: list[float], t: float) -> None:
         x = state_from_lists(qp, qv, self.radius, self.x)
-        xp, yp = contact_point(x, self.params, math)
-        h = self.hint
-        if len(h) == 4:
-            t1, s1, t0, s0 = h
-            hint: float | None = s1 + (t - t1) * (s1 - s0) / (t1 - t0)
+        # P' (12): contact_point's operations, inline (x[4] tilt, x[6] psi, x[8:10] G)
+        r_st = self.radius * _sin(x[4])
+        xp, yp = x[8] - r_st * _sin(x[6]), x[9] + r_st * _cos(x[6])
+        n_hint = self.n_hint
+        if n_hint == 2:
+            t1, s1 = self.t1, self.s1
+            hint: float | None = s1 + (t - t1) * (s1 - self.s0) / (t1 - self.t0)
         else:
-            hint = h[1] if h else None
+            hint = self.s1 if n_hint else None
         s, eps, psi_des = self.locate(xp, yp, hint)
-        if not h:
-            self.hint = [t, s]
-        elif t > h[0]:
-            self.hint = [t, s, h[0], h[1]]
-        else:
-            h[1] = s
+        # the history advances only with time (as in _loop.c)
+        if not n_hint:
+            self.t1, self.n_hint = t, 1
+        elif t > self.t1:
+            self.t0, self.s0, self.t1, self.n_hint = self.t1, self.s1, t, 2
+        self.s1 = s
+        theta = x[6] - psi_des  # wrap_scalar, its fast path inline
+        if not -_PI < theta <= _PI:
+            theta = wrap_scalar(theta)
         # tuple.__new__: the PathState itself, without NamedTuple's keyword-default constructor
-        q = _tuple_new(PathState, (s, eps, wrap_scalar(x.psi - psi_des)))
+        q = _tuple_new(PathState, (s, eps, theta))
         try:
             u = self.force(x, q)
         except Exception as e:
@@ -454,16 +462,19 @@ class _PythonLoop:
 
     def advance(self, n_steps: int) -> int:
         m, d = self.m, self.d
-        qpos, qvel, ctrl, warnings = d.qpos, d.qvel, d.ctrl, d.warning.number
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
+        # a memoryview of MjData's warning counters: scanned without numpy's per-call cost
+        warnings = memoryview(d.warning.number)
         step, a, hold, held = mujoco.mj_step, self.actuator, self.hold, self.held
-        k = self.step  # a local in the loop, written back
+        evaluate = self.evaluate
+        k, cached = self.step, self.cached  # locals in the loop, written back
         split = self.n_reactions < self.rows
         for _ in range(n_steps):
             qp, qv, t = qpos.tolist(), qvel.tolist(), d.time
             if held:
-                if k % hold == 0 and not self.cached:
-                    self.evaluate(qp, qv, t)
-                self.cached = False
+                if not cached and k % hold == 0:
+                    evaluate(qp, qv, t)
+                cached = False
                 ctrl[a] = self.u
             if split:  # the first step from a sample: its mj_forward is the sample's
                 split = False
@@ -472,11 +483,15 @@ class _PythonLoop:
             else:
                 step(m, d)
             k += 1
-            if any(warnings.tolist()):
+            if any(warnings):
                 self.step, self.pre = k, (qp, qv, t)
+                if held:
+                    self.cached = False
                 return WARNING
         if n_steps:
             self.step, self.pre = k, (qp, qv, t)
+            if held:
+                self.cached = False
         return FLAGGED if self._record() else OK
 
     def finish(self) -> None:
@@ -494,7 +509,7 @@ class _PythonLoop:
         return self.pre
 
     def last_evaluation(self) -> tuple[list[float], float]:
-        return list(self.x or State()), self.hint[1] if self.hint else 0.0
+        return list(self.x or State()), self.s1 if self.n_hint else 0.0
 
 
 def _warning_status(scenario: Scenario, d: mujoco.MjData, stepper: Any) -> Status:
