@@ -5,7 +5,9 @@
 Absolute times on shared machines mean little; each ratio below is the median over repeats of
 two measurements taken back to back (its range is under ``timing``). Targets:
 driver_vs_raw >= 0.85 (the compiled loop, continuous control), python_driver_vs_raw >= 0.6
-(the Python loop, u held over each step), analytic_vs_mujoco <= 0.5, logging_vs_sim <= 0.1,
+(the Python loop, u held over each step); open_loop_vs_raw, the ceiling of driver_vs_raw: the
+MuJoCo steps of the same closed-loop run replayed open loop (mj_step with the run's recorded
+force set per sample, nstep in C) over the raw rate; analytic_vs_mujoco <= 0.5, logging_vs_sim <= 0.1,
 compare_vs_physics <= 5.5 (``unicycle-mj compare`` end to end in a fresh process over the raw
 mj_step time of the steps it simulates), sweep_vs_raw >= 0.7 (simulated steps per second per
 core in a sweep over the raw step rate), sweep_speedup >= 1.7 on 2 cores.
@@ -36,7 +38,7 @@ from analytic.scenario import CONTINUOUS, ControlMode
 from analytic.simulate import simulate as simulate_analytic
 from analytic.state import State
 from unicycle_mj.comparison import run_models
-from unicycle_mj.sim.model import DEFAULT_SETTINGS, load_model
+from unicycle_mj.sim.model import ACTUATOR, DEFAULT_SETTINGS, load_model
 from unicycle_mj.sim.simulate import simulate as simulate_mujoco
 from unicycle_mj.sim.state import write_state
 from unicycle_mj.studies.fidelity import fidelity_study
@@ -84,6 +86,33 @@ def driver_step_rate(loop: str = "auto", control: ControlMode = CONTINUOUS) -> f
     return n_steps / timed(lambda: simulate_mujoco(sc, ctrl, model=m, loop=loop))
 
 
+def open_loop_forces() -> tuple[list[float], int]:
+    """The force per sample of a closed-loop run on ``PRESET`` (continuous control, the
+    compiled loop) and the MuJoCo steps per sample, for `open_loop_step_rate`."""
+    sc = preset(PRESET)
+    m = load_model(sc.params, settings=DEFAULT_SETTINGS)
+    tr = simulate_mujoco(sc, default_controller(sc), model=m)
+    return tr.force[:-1].tolist(), round(sc.sample_dt / m.opt.timestep)
+
+
+def open_loop_step_rate(forces: list[float], n_sub: int) -> float:
+    """mj_step calls per second of ``PRESET``'s run replayed open loop: from its initial
+    state, each sample's recorded force set, then ``n_sub`` steps in C (nstep)."""
+    sc = preset(PRESET)
+    m = load_model(sc.params, settings=DEFAULT_SETTINGS)
+    d = mujoco.MjData(m)
+    write_state(d, sc.initial_state(), sc.params)
+    mujoco.mj_forward(m, d)
+    a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, ACTUATOR)
+
+    def replay() -> None:
+        for u in forces:
+            d.ctrl[a] = u
+            mujoco.mj_step(m, d, nstep=n_sub)
+
+    return len(forces) * n_sub / timed(replay)
+
+
 def preset_steps(names) -> int:
     """MuJoCo steps the runs of ``names`` simulate at the default timestep."""
     dt = DEFAULT_SETTINGS.timestep
@@ -123,17 +152,20 @@ def main() -> int:
         timing[f"{key}_range"] = [min(values), max(values)]
 
     held = ControlMode("held", DEFAULT_SETTINGS.timestep)
-    raw, drv, drv_held, py_held, py_cont = [], [], [], [], []
+    raw, drv, drv_held, py_held, py_cont, open_loop = [], [], [], [], [], []
+    forces = open_loop_forces()
     for _ in range(n):  # each loop against a raw rate taken just before it
         drv.append(driver_step_rate() / _raw(raw))
         drv_held.append(driver_step_rate(control=held) / _raw(raw))
         py_held.append(driver_step_rate("python", held) / _raw(raw))
         py_cont.append(driver_step_rate("python") / _raw(raw))
+        open_loop.append(open_loop_step_rate(*forces) / _raw(raw))
     record("raw_steps_per_s", raw)
     record("driver_vs_raw", drv)
     record("driver_held_vs_raw", drv_held)
     record("python_driver_vs_raw", py_held)
     record("python_continuous_vs_raw", py_cont)
+    record("open_loop_vs_raw", open_loop)
 
     sc = preset(PRESET)
     ctrl = default_controller(sc)
