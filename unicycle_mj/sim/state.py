@@ -207,24 +207,24 @@ def state_from_lists(
 
     The compiled MuJoCo loop (unicycle_mj/sim/_loop.c) repeats this operation by operation.
     """
-    w, qx, qy, qz = qp[3:7]
+    # float constants and indexing: CPython's specialised float operations (the same floats)
+    w, qx, qy, qz = qp[3], qp[4], qp[5], qp[6]
     n2 = w * w + qx * qx + qy * qy + qz * qz
     # columns/rows of the rotation matrix that euler_from_rotation needs (normalised quaternion)
-    y2x = 2 * (qx * qy - w * qz) / n2
-    y2y = 1 - 2 * (qx * qx + qz * qz) / n2
-    y2z = 2 * (qy * qz + w * qx) / n2
-    r20, r22 = 2 * (qx * qz - w * qy) / n2, 1 - 2 * (qx * qx + qy * qy) / n2
+    y2x = 2.0 * (qx * qy - w * qz) / n2
+    y2y = 1.0 - 2.0 * (qx * qx + qz * qz) / n2
+    y2z = 2.0 * (qy * qz + w * qx) / n2
+    r20, r22 = 2.0 * (qx * qz - w * qy) / n2, 1.0 - 2.0 * (qx * qx + qy * qy) / n2
     # |horizontal part of the axle| by sqrt, not math.hypot: C's hypot rounds differently
-    atan2 = math.atan2
-    psi, tilt = atan2(-y2x, y2y), atan2(y2z, math.sqrt(y2x * y2x + y2y * y2y))
-    phi = atan2(-r20, r22)
+    psi, tilt = _atan2(-y2x, y2y), _atan2(y2z, _sqrt(y2x * y2x + y2y * y2y))
+    phi = _atan2(-r20, r22)
     if previous is not None:  # _unwrap_scalar, inline (the per-evaluation fast path)
         ref = float(previous.psi)
         psi = ref + (psi - ref + _PI) % _TWO_PI - _PI
         ref = float(previous.phi)
         phi = ref + (phi - ref + _PI) % _TWO_PI - _PI
-    c, s = math.cos(phi), math.sin(phi)
-    ox, oy, oz = qv[3:6]
+    c, s = _cos(phi), _sin(phi)
+    ox, oy, oz = qv[3], qv[4], qv[5]
     w1 = c * ox + s * oz
     # tuple.__new__: the State itself, without NamedTuple's keyword-default constructor (~2x)
     return _tuple_new(
@@ -233,6 +233,7 @@ def state_from_lists(
 
 
 _PI, _TWO_PI = math.pi, 2 * math.pi
+_atan2, _sqrt, _cos, _sin = math.atan2, math.sqrt, math.cos, math.sin
 _tuple_new = tuple.__new__
 
 
