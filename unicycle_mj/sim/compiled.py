@@ -21,7 +21,9 @@ platform that builds MuJoCo's Python wheels has); numba reached about the same s
 (perf: 1.65 Newton iterations and 0.8 Fresnel calls per evaluation on paper-fast), ~3 % of a
 continuous run; most of what separates a run from ``benchmarks/run.py``'s raw step rate is
 MuJoCo's own work on the controlled trajectory: the same forces applied open loop
-(``mj_step`` with ctrl set per sample) reach only ~0.85-0.89 of that rate.
+(``mj_step`` with ctrl set per sample, ``benchmarks/run.py``'s ``open_loop_vs_raw``) reach only
+~0.85-0.9 of that rate. The contact force costs no forward computation of its own: it is read
+after the mj_forward that the first step from each sample starts with.
 
 The library is built at first use into a cache directory (``$UNICYCLE_MJ_CACHE``, else
 ``$XDG_CACHE_HOME/unicycle-mj`` or ``~/.cache/unicycle-mj``) against the headers and the

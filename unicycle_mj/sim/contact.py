@@ -94,7 +94,9 @@ class ContactReader:
     def replay(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> GroundReaction:
         """The reactions at recorded samples: qpos (N, nq), qvel (N, nv) and the force u (N,)
         [N] applied there, each through mj_forward in a data of its own (warm-started from
-        the previous sample, as in the run). Arrays of shape (N,)."""
+        the previous sample). Arrays of shape (N,). The closed loops read the force in the run
+        instead (`unicycle_mj.sim.simulate.split_step`, warm-started from the previous step):
+        on the presets the two agree to 7e-7 N in N, 1e-12 N in F_lon, F_lat."""
         data = mujoco.MjData(self.model)
         out = np.full((len(u), 3), np.nan)
         for k in range(len(u)):
