@@ -58,6 +58,7 @@ N_X, N_Q = len(State._fields), len(PathState._fields)
 _ONE_RUN = threading.Lock()
 _tuple_new = tuple.__new__
 OK, WARNING, FLAGGED = compiled.OK, compiled.WARNING, compiled.FLAGGED
+_sin, _cos, _PI = math.sin, math.cos, math.pi
 
 
 def steps_per_sample(scenario: Scenario, timestep: float) -> int:
@@ -98,6 +99,61 @@ def check_settings(scenario: Scenario, settings: MujocoSettings) -> None:
     control period), so that a command fails before any work."""
     steps_per_sample(scenario, settings.timestep)
     hold_steps(scenario.control, settings.timestep)
+
+
+_BAD_STATE = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL))
+_FWDINV = int(mujoco.mjtEnableBit.mjENBL_FWDINV)
+
+
+def _rk4(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    mujoco.mj_RungeKutta(m, d, 4)
+
+
+_INTEGRATE = {
+    int(mujoco.mjtIntegrator.mjINT_EULER): mujoco.mj_Euler,
+    int(mujoco.mjtIntegrator.mjINT_RK4): _rk4,
+    int(mujoco.mjtIntegrator.mjINT_IMPLICIT): mujoco.mj_implicit,
+    int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST): mujoco.mj_implicit,
+}
+"""mj_step's integrator call per integrator (engine_forward.c), for `split_step`."""
+
+
+def split_step(
+    m: mujoco.MjModel, d: mujoco.MjData, reader: ContactReader | None = None
+) -> GroundReaction | None:
+    """One ``mj_step`` split after its ``mj_forward``: mj_checkPos, mj_checkVel, mj_forward,
+    [the contact force read], mj_checkAcc, mj_compareFwdInv if enabled, the integrator; the
+    same calls as mj_step, so the same bits (tests/test_compiled.py checks it for every
+    integrator of `unicycle_mj.sim.model.INTEGRATORS`).
+
+    After its mj_forward, ``d`` holds the forward computation at the state the step starts
+    from, with the control in force there (mjcb_control is called in that mj_forward): the
+    sample's contact force, without a forward computation of its own. Returns the reaction
+    (`ContactReader.reaction`; NaN if MuJoCo rejected the state) when ``reader`` is given.
+
+    Raises:
+        ValueError: an integrator that is not one of those.
+    """
+    integrate = _INTEGRATE.get(int(m.opt.integrator))
+    if integrate is None:
+        raise ValueError(f"integrator {m.opt.integrator} cannot be split; expected one of "
+                         f"{sorted(_INTEGRATE)}")
+    number = d.warning.number
+    bad = number[_BAD_STATE[0]] + number[_BAD_STATE[1]]
+    mujoco.mj_checkPos(m, d)
+    mujoco.mj_checkVel(m, d)
+    mujoco.mj_forward(m, d)
+    reaction = None
+    if reader is not None:
+        if number[_BAD_STATE[0]] + number[_BAD_STATE[1]] != bad:
+            reaction = GroundReaction(math.nan, math.nan, math.nan)
+        else:
+            reaction = reader.reaction(d)
+    mujoco.mj_checkAcc(m, d)
+    if m.opt.enableflags & _FWDINV:
+        mujoco.mj_compareFwdInv(m, d)
+    integrate(m, d)
+    return reaction
 
 
 def _warnings(data: mujoco.MjData) -> dict[str, int]:
@@ -187,13 +243,15 @@ def _ignore(_message: str) -> None:
 
 class _Records:
     """The per-sample arrays both loops write: (*State, *PathState, u, x_P', y_P'), MuJoCo's
-    qpos and qvel, and the path-frame margin 1 - kappa(s) eps."""
+    qpos and qvel, the path-frame margin 1 - kappa(s) eps and the contact force (N, F_lon,
+    F_lat)."""
 
     def __init__(self, n: int, m: mujoco.MjModel) -> None:
         self.rec = np.full((n, compiled.N_ROW), np.nan)
         self.qpos = np.full((n, m.nq), np.nan)
         self.qvel = np.full((n, m.nv), np.nan)
         self.margin = np.full(n, np.nan)
+        self.reaction = np.full((n, 3), np.nan)
 
 
 def _run(
@@ -232,12 +290,13 @@ def _run(
             if rc == WARNING:
                 status = _warning_status(scenario, d, stepper)
                 break
+        warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
+        # the contact force at each sample is read in the first step from it (`split_step`);
+        # at the last one recorded, where no step followed, by one mj_forward
+        stepper.finish()
     k_done = stepper.rows
     rec, qpos, qvel = out.rec[:k_done], out.qpos[:k_done], out.qvel[:k_done]
-    warn = [f"{n}: {c} time(s)" for n, c in _warnings(d).items()]
-    # the contact force at each recorded sample, with the force applied there (after the run,
-    # in a data of its own: the loop's control callback is not called again)
-    reaction = stepper.reactions(qpos, qvel, rec[:, N_X + N_Q])
+    reaction = GroundReaction(*out.reaction[:k_done].T)
     return Trajectory(
         "mujoco",
         grid[:k_done],
@@ -277,10 +336,12 @@ def _compiled(
         compiled.warn_unavailable()
         return None
     path = scenario.path
+    reader = ContactReader(m)
     return compiled.CompiledLoop(
         m, d, table, lambda x, y: path._locate_scalar(x, y, None), gains,
         scenario.params.radius, compiled.HELD if scenario.control.held else compiled.CONTINUOUS,
-        hold, actuator, out.rec, out.qpos, out.qvel, out.margin, scenario.tilt_limit,
+        hold, actuator, out.rec, out.qpos, out.qvel, out.margin, out.reaction,
+        (reader.wheel_geom, reader.ground_geom, reader.wheel_body), scenario.tilt_limit,
         PATH_FRAME_MARGIN,
     )  # fmt: skip
 
@@ -311,34 +372,43 @@ class _PythonLoop:
         self.radius, self.locate = scenario.params.radius, scenario.path._locate_scalar
         self.force = ctrl.force
         self.rows = 0
+        self.n_reactions = 0  # rows whose contact force has been read
+        self.reader = ContactReader(m)
         self.step = 0
         self.cached = False  # the current state has just been evaluated (at a sample)
         self.x: State | None = None
         self.q = PathState()
         self.u = 0.0
         self.xp = self.yp = 0.0
-        self.hint: list[float] = []  # t1, s1, t0, s0 of the last evaluations (at most 2)
+        # the hint's history: the last two evaluation times and s (n_hint of them so far)
+        self.n_hint = 0
+        self.t1 = self.s1 = self.t0 = self.s0 = 0.0
         self.pre: tuple[list[float], list[float], float] = ([], [], 0.0)
 
     # the law at one state: the same operations as evaluate() in _loop.c
     def evaluate(self, qp: list[float], qv: list[float], t: float) -> None:
         x = state_from_lists(qp, qv, self.radius, self.x)
-        xp, yp = contact_point(x, self.params, math)
-        h = self.hint
-        if len(h) == 4:
-            t1, s1, t0, s0 = h
-            hint: float | None = s1 + (t - t1) * (s1 - s0) / (t1 - t0)
+        # P' (12): contact_point's operations, inline (x[4] tilt, x[6] psi, x[8:10] G)
+        r_st = self.radius * _sin(x[4])
+        xp, yp = x[8] - r_st * _sin(x[6]), x[9] + r_st * _cos(x[6])
+        n_hint = self.n_hint
+        if n_hint == 2:
+            t1, s1 = self.t1, self.s1
+            hint: float | None = s1 + (t - t1) * (s1 - self.s0) / (t1 - self.t0)
         else:
-            hint = h[1] if h else None
+            hint = self.s1 if n_hint else None
         s, eps, psi_des = self.locate(xp, yp, hint)
-        if not h:
-            self.hint = [t, s]
-        elif t > h[0]:
-            self.hint = [t, s, h[0], h[1]]
-        else:
-            h[1] = s
+        # the history advances only with time (as in _loop.c)
+        if not n_hint:
+            self.t1, self.n_hint = t, 1
+        elif t > self.t1:
+            self.t0, self.s0, self.t1, self.n_hint = self.t1, self.s1, t, 2
+        self.s1 = s
+        theta = x[6] - psi_des  # wrap_scalar, its fast path inline
+        if not -_PI < theta <= _PI:
+            theta = wrap_scalar(theta)
         # tuple.__new__: the PathState itself, without NamedTuple's keyword-default constructor
-        q = _tuple_new(PathState, (s, eps, wrap_scalar(x.psi - psi_des)))
+        q = _tuple_new(PathState, (s, eps, theta))
         try:
             u = self.force(x, q)
         except Exception as e:
@@ -392,34 +462,54 @@ class _PythonLoop:
 
     def advance(self, n_steps: int) -> int:
         m, d = self.m, self.d
-        qpos, qvel, ctrl, warnings = d.qpos, d.qvel, d.ctrl, d.warning.number
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
+        # a memoryview of MjData's warning counters: scanned without numpy's per-call cost
+        warnings = memoryview(d.warning.number)
         step, a, hold, held = mujoco.mj_step, self.actuator, self.hold, self.held
-        k = self.step  # a local in the loop, written back
+        evaluate = self.evaluate
+        k, cached = self.step, self.cached  # locals in the loop, written back
+        split = self.n_reactions < self.rows
         for _ in range(n_steps):
             qp, qv, t = qpos.tolist(), qvel.tolist(), d.time
             if held:
-                if k % hold == 0 and not self.cached:
-                    self.evaluate(qp, qv, t)
-                self.cached = False
+                if not cached and k % hold == 0:
+                    evaluate(qp, qv, t)
+                cached = False
                 ctrl[a] = self.u
-            step(m, d)
+            if split:  # the first step from a sample: its mj_forward is the sample's
+                split = False
+                self.out.reaction[self.rows - 1] = split_step(m, d, self.reader)
+                self.n_reactions = self.rows
+            else:
+                step(m, d)
             k += 1
-            if any(warnings.tolist()):
+            if any(warnings):
                 self.step, self.pre = k, (qp, qv, t)
+                if held:
+                    self.cached = False
                 return WARNING
         if n_steps:
             self.step, self.pre = k, (qp, qv, t)
+            if held:
+                self.cached = False
         return FLAGGED if self._record() else OK
 
-    def reactions(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> GroundReaction:
-        """The contact force at the recorded samples (`ContactReader.replay`)."""
-        return ContactReader(self.m).replay(qpos, qvel, u)
+    def finish(self) -> None:
+        """The contact force at the last recorded sample if no step has read it: one mj_forward
+        there, under the run's control (continuous: the sample's cached evaluation)."""
+        if self.rows == 0 or self.n_reactions >= self.rows:
+            return
+        if self.held:
+            self.d.ctrl[self.actuator] = self.u
+        mujoco.mj_forward(self.m, self.d)
+        self.out.reaction[self.rows - 1] = self.reader.reaction(self.d)
+        self.n_reactions = self.rows
 
     def pre_step(self) -> tuple[list[float], list[float], float]:
         return self.pre
 
     def last_evaluation(self) -> tuple[list[float], float]:
-        return list(self.x or State()), self.hint[1] if self.hint else 0.0
+        return list(self.x or State()), self.s1 if self.n_hint else 0.0
 
 
 def _warning_status(scenario: Scenario, d: mujoco.MjData, stepper: Any) -> Status:
