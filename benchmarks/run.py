@@ -58,8 +58,10 @@ def cpu_seconds() -> float:
 
 
 CLOCKS = {"wall": time.perf_counter, "cpu": cpu_seconds}
-"""``wall``: elapsed time (a quiet machine); ``cpu``: CPU time used, what a machine shared by
-other work still measures (the ratios of work; sweep_speedup is always by the wall clock)."""
+CLOCK_HELP = (
+    "wall: elapsed time (a quiet machine); cpu: CPU time used, what a machine shared by other "
+    "work still measures (the ratios of work; sweep_speedup is always by the wall clock)"
+)
 clock = time.perf_counter
 
 
@@ -141,7 +143,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", metavar="FILE|-")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help=CLOCKS.__doc__)
+    ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help=CLOCK_HELP)
     ap.add_argument("--only", choices=["analytic"],
                     help="only the analytic model's run against the MuJoCo one")
     a = ap.parse_args()
