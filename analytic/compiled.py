@@ -30,7 +30,6 @@ import math
 import os
 import subprocess
 import sys
-import warnings
 from dataclasses import dataclass
 from pathlib import Path as FilePath
 from types import SimpleNamespace
@@ -49,8 +48,8 @@ _P = ctypes.POINTER(ctypes.c_double)
 _I = ctypes.POINTER(ctypes.c_int)
 
 
-class CompiledLoopUnavailable(RuntimeWarning):
-    """The compiled analytic loop could not be built or loaded; the Python loop runs instead."""
+CompiledLoopUnavailable = native.CompiledLoopUnavailable
+
 
 
 # ----------------------------------------------------------------------------- the source
@@ -193,37 +192,31 @@ REASONS = ("done", "event", "not finite", "step too small")
 
 
 @dataclass
-class _Library:
-    lib: ctypes.CDLL | None = None
-    reason: str = ""
-    tried: bool = False
-    warned: bool = False
+class _Library(native.Library):
+    what: str = "analytic loop"
 
 
 _LIB = _Library()
 
 
+def _open() -> ctypes.CDLL:
+    lib = ctypes.CDLL(str(build()))
+    if lib.ana_version() != ANA_VERSION:
+        raise OSError(f"library version {lib.ana_version()}, expected {ANA_VERSION}")
+    if lib.ana_sizeof_ctx() != ctypes.sizeof(_Ctx):
+        raise OSError("ana_ctx layout differs from analytic.compiled's mirror")
+    lib.ana_run.argtypes = [ctypes.c_void_p]
+    lib.ana_run.restype = ctypes.c_int
+    lib.ana_rates.argtypes = [ctypes.c_void_p, _P, ctypes.c_double, _P]
+    lib.ana_rates.restype = None
+    lib.ana_curvature.argtypes = [ctypes.c_void_p, ctypes.c_double]
+    lib.ana_curvature.restype = ctypes.c_double
+    return lib
+
+
 def load() -> ctypes.CDLL | None:
     """The compiled library, built on first use; None if it cannot be (`unavailable` says why)."""
-    if _LIB.tried:
-        return _LIB.lib
-    _LIB.tried = True
-    try:
-        lib = ctypes.CDLL(str(build()))
-        if lib.ana_version() != ANA_VERSION:
-            raise OSError(f"library version {lib.ana_version()}, expected {ANA_VERSION}")
-        if lib.ana_sizeof_ctx() != ctypes.sizeof(_Ctx):
-            raise OSError("ana_ctx layout differs from analytic.compiled's mirror")
-        lib.ana_run.argtypes = [ctypes.c_void_p]
-        lib.ana_run.restype = ctypes.c_int
-        lib.ana_rates.argtypes = [ctypes.c_void_p, _P, ctypes.c_double, _P]
-        lib.ana_rates.restype = None
-        lib.ana_curvature.argtypes = [ctypes.c_void_p, ctypes.c_double]
-        lib.ana_curvature.restype = ctypes.c_double
-        _LIB.lib = lib
-    except (OSError, subprocess.SubprocessError, AttributeError, ImportError) as e:
-        _LIB.reason = str(e)
-    return _LIB.lib
+    return _LIB.load(_open)
 
 
 def unavailable() -> str:
@@ -233,14 +226,7 @@ def unavailable() -> str:
 
 def warn_unavailable() -> None:
     """Say once per process, on stderr, that the Python loop runs instead, and why."""
-    if _LIB.lib is None and _LIB.tried and not _LIB.warned:
-        _LIB.warned = True
-        warnings.warn(
-            "unicycle-mj: the compiled analytic loop is unavailable, running the Python loop "
-            f"(slower): {_LIB.reason}",
-            CompiledLoopUnavailable,
-            stacklevel=3,
-        )
+    _LIB.warn_unavailable()
 
 
 # ----------------------------------------------------------------------------- what C can run

@@ -10,6 +10,7 @@ beside the target, which is then renamed, so a concurrent process never loads ha
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -17,7 +18,9 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path as FilePath
 
 CFLAGS = ("-O2", "-std=c11", "-fPIC", "-shared", "-ffp-contract=off")
@@ -97,3 +100,41 @@ def build(
             if path is not None and os.path.exists(path):
                 os.unlink(path)
     return target
+
+
+class CompiledLoopUnavailable(RuntimeWarning):
+    """A compiled loop could not be built or loaded; the Python loop runs instead."""
+
+
+@dataclass
+class Library:
+    """One compiled library of this process: built and loaded on first use, once; why it could
+    not be is kept, and said once on stderr (`warn_unavailable`)."""
+
+    what: str = "loop"
+    lib: ctypes.CDLL | None = None
+    reason: str = ""
+    tried: bool = False
+    warned: bool = False
+
+    def load(self, open_library: Callable[[], ctypes.CDLL]) -> ctypes.CDLL | None:
+        """The library ``open_library`` builds and checks, or None (``reason`` says why)."""
+        if self.tried:
+            return self.lib
+        self.tried = True
+        try:
+            self.lib = open_library()
+        except (OSError, subprocess.SubprocessError, AttributeError, ImportError) as e:
+            self.reason = str(e)
+        return self.lib
+
+    def warn_unavailable(self) -> None:
+        """Say once per process that the Python loop runs instead, and why."""
+        if self.lib is None and self.tried and not self.warned:
+            self.warned = True
+            warnings.warn(
+                f"unicycle-mj: the compiled {self.what} is unavailable, running the Python loop "
+                f"(slower): {self.reason}",
+                CompiledLoopUnavailable,
+                stacklevel=4,
+            )

@@ -44,7 +44,6 @@ import ctypes
 import math
 import subprocess
 import sys
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -55,6 +54,7 @@ import mujoco
 import numpy as np
 
 from analytic import native
+from analytic.compiled import gains_of as gains_of  # the same K for both loops
 
 UCM_VERSION = 4
 CONTINUOUS, HELD = 0, 1
@@ -75,21 +75,8 @@ _CFLAGS = ("-O2", "-std=c11", "-fPIC", "-shared", "-ffp-contract=off")
 _FRESNEL_SIGNATURE = b"void (double, double *, double *)"
 
 
-class CompiledLoopUnavailable(RuntimeWarning):
-    """The compiled loop could not be built or loaded; the Python loop runs instead."""
+CompiledLoopUnavailable = native.CompiledLoopUnavailable
 
-
-def gains_of(controller: Any) -> tuple[float, ...] | None:
-    """K of u = -K y (23) in the order of y = (w1, sigma_r, tilt, r, eps, theta) (22) when the
-    controller is exactly that linear law (`analytic.controllers.linear_gains`), else None:
-    its ``force`` then runs in Python."""
-    from analytic.controllers import linear_gains
-
-    g = linear_gains(controller)
-    if g is None:
-        return None
-    k = tuple(float(v) for v in g.as_array())
-    return k if len(k) == 6 and all(math.isfinite(v) for v in k) else None
 
 
 # ----------------------------------------------------------------------------- the path table
@@ -210,12 +197,9 @@ class _Ctx(ctypes.Structure):
 
 
 @dataclass
-class _Library:
-    lib: ctypes.CDLL | None = None
+class _Library(native.Library):
+    what: str = "MuJoCo loop"
     fresnel: int = 0
-    reason: str = ""
-    tried: bool = False
-    warned: bool = False
 
 
 _LIB = _Library()
@@ -282,36 +266,33 @@ def _fresnel_pointer() -> int:
     raise OSError("scipy.special.cython_special has no real fresnel(double, *, *)")
 
 
+def _open() -> ctypes.CDLL:
+    lib = ctypes.CDLL(str(build()))
+    if lib.ucm_version() != UCM_VERSION:
+        raise OSError(f"library version {lib.ucm_version()}, expected {UCM_VERSION}")
+    if lib.ucm_sizeof_ctx() != ctypes.sizeof(_Ctx):
+        raise OSError("ucm_ctx layout differs from compiled.py's mirror")
+    if lib.ucm_piece_fields() != PIECE_FIELDS:
+        raise OSError("piece table layout differs from compiled.py's")
+    lib.ucm_advance.argtypes = [ctypes.c_void_p, ctypes.c_int]
+    lib.ucm_advance.restype = ctypes.c_int
+    lib.ucm_frame.argtypes = [ctypes.c_void_p, ctypes.c_double, _P]
+    lib.ucm_frame.restype = None
+    lib.ucm_locate.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
+                               ctypes.c_int, ctypes.c_double, _P]
+    lib.ucm_locate.restype = ctypes.c_int
+    lib.ucm_finish.argtypes = [ctypes.c_void_p]
+    lib.ucm_finish.restype = None
+    lib.ucm_split_step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
+                                   ctypes.c_int, ctypes.c_int, _P]
+    lib.ucm_split_step.restype = None
+    _LIB.fresnel = _fresnel_pointer()
+    return lib
+
+
 def load() -> ctypes.CDLL | None:
-    """The compiled library, built on first use; None (and one warning) if it cannot be."""
-    if _LIB.tried:
-        return _LIB.lib
-    _LIB.tried = True
-    try:
-        lib = ctypes.CDLL(str(build()))
-        if lib.ucm_version() != UCM_VERSION:
-            raise OSError(f"library version {lib.ucm_version()}, expected {UCM_VERSION}")
-        if lib.ucm_sizeof_ctx() != ctypes.sizeof(_Ctx):
-            raise OSError("ucm_ctx layout differs from compiled.py's mirror")
-        if lib.ucm_piece_fields() != PIECE_FIELDS:
-            raise OSError("piece table layout differs from compiled.py's")
-        lib.ucm_advance.argtypes = [ctypes.c_void_p, ctypes.c_int]
-        lib.ucm_advance.restype = ctypes.c_int
-        lib.ucm_frame.argtypes = [ctypes.c_void_p, ctypes.c_double, _P]
-        lib.ucm_frame.restype = None
-        lib.ucm_locate.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
-                                   ctypes.c_int, ctypes.c_double, _P]
-        lib.ucm_locate.restype = ctypes.c_int
-        lib.ucm_finish.argtypes = [ctypes.c_void_p]
-        lib.ucm_finish.restype = None
-        lib.ucm_split_step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
-                                       ctypes.c_int, ctypes.c_int, _P]
-        lib.ucm_split_step.restype = None
-        _LIB.fresnel = _fresnel_pointer()
-        _LIB.lib = lib
-    except (OSError, subprocess.SubprocessError, AttributeError) as e:
-        _LIB.reason = str(e)
-    return _LIB.lib
+    """The compiled library, built on first use; None if it cannot be (`unavailable` says why)."""
+    return _LIB.load(_open)
 
 
 def unavailable() -> str:
@@ -326,14 +307,7 @@ def available() -> bool:
 
 def warn_unavailable() -> None:
     """Say once per process, on stderr, that the Python loop runs instead, and why."""
-    if _LIB.lib is None and _LIB.tried and not _LIB.warned:
-        _LIB.warned = True
-        warnings.warn(
-            "unicycle-mj: the compiled MuJoCo loop is unavailable, running the Python loop "
-            f"(slower): {_LIB.reason}",
-            CompiledLoopUnavailable,
-            stacklevel=3,
-        )
+    _LIB.warn_unavailable()
 
 
 # ----------------------------------------------------------------------------- one run
