@@ -118,7 +118,7 @@ def check(sc: Scenario, ctrl: PolePlacement | None) -> str:
     values within `FACTOR` x the run's sensitivity or `FLOOR`); return the status kind."""
     a = simulate(sc, ctrl, loop="compiled")
     b = simulate(sc, ctrl, loop="python")
-    if b.status.kind == "diverged" or a.status.kind == "diverged":
+    if any(map(_runaway, (a, b))) or "diverged" in (a.status.kind, b.status.kind):
         return _check_runaway(sc, ctrl, a, b)
     x0 = sc.initial_state()
     sensitivity = dict.fromkeys(FLOOR, 0.0)
@@ -141,14 +141,24 @@ def check(sc: Scenario, ctrl: PolePlacement | None) -> str:
     return b.status.kind
 
 
+RUNAWAY = 100.0
+"""|w1|, |w2|, |w3| [rad/s], |sigma_r| [m/s], |tilt| [rad] or |slider_pos| [m] beyond this:
+far outside any maneuver here (w2 <= 20 rad/s at 6 m/s), the loop is running away."""
+
+
+def _runaway(t) -> bool:
+    rates = np.vstack(t.state[:6])
+    finite = np.isfinite(rates)
+    return bool(not np.all(finite) or np.any(np.abs(rates[finite]) > RUNAWAY))
+
+
 def _check_runaway(sc: Scenario, ctrl, a, b) -> str:
-    """A run that diverges (a sampled loop made unstable by a long hold: states to 1e16, or
-    the integrator's step underflows). The rounding each right-hand side adds is amplified
-    from every step on, not only from the start, so the ending (which sample, fell or
-    diverged) is not reproducible to round-off: both loops must fail, and agree within `FACTOR`
-    x the drift of the Python loop started one ulp higher in w2(0) (or `FLOOR`) at every
-    sample while that drift is below 1e-6."""
-    assert not a.status.ok and not b.status.ok, (a.status, b.status)
+    """A run that runs away (a sampled loop made unstable by a long hold: states to 1e16, the
+    integrator's step underflowing). The rounding each right-hand side adds is amplified from
+    every step on, not only from the start, so how such a run ends (which sample; fell,
+    diverged, or even completing with states at 1e16) is not reproducible to round-off, by
+    either loop: the loops must agree within `FACTOR` x the drift of the Python loop started
+    one ulp higher in w2(0) (or `FLOOR`) at every sample while that drift is below 1e-6."""
     x0 = sc.initial_state()
     c = simulate(dataclasses.replace(sc, initial=x0._replace(
         w2=float(np.nextafter(x0.w2, np.inf)))), ctrl, loop="python")
@@ -161,8 +171,9 @@ def _check_runaway(sc: Scenario, ctrl, a, b) -> str:
     # running max: a difference that passes through zero at a sample still counts)
     drift = np.maximum.accumulate(drift)
     window = drift <= 1e-6
+    assert window[0]  # the start is predictable: the two Python runs are one ulp apart there
     assert np.all((gap <= np.maximum(FLOOR["state"], FACTOR * drift))[window])
-    event("runaway: both loops fail")
+    event("runaway")
     return b.status.kind
 
 
