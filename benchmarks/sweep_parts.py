@@ -28,7 +28,6 @@ AXES = {"speed": [1.0, 2.0, 3.0, 4.0, 5.0], "path.offset": [0.5, 1.0], "path.len
 def parts() -> None:
     import analytic.simulate as analytic_sim
     import unicycle_mj.comparison as comparison
-    import unicycle_mj.sim.contact as contact
     import unicycle_mj.sim.simulate as mujoco_sim
     import unicycle_mj.studies.sweep as sweep
     from unicycle_mj.sim import compiled
@@ -54,7 +53,6 @@ def parts() -> None:
     wrap(mujoco_sim, "simulate", "mujoco run (all)")
     wrap(mujoco_sim, "load_model", "  model compile")
     wrap(compiled.CompiledLoop, "advance", "  mj_step loop")
-    wrap(contact.ContactReader, "replay", "  contact reaction replay")
     wrap(mujoco_sim, "slip_speed", "  slip speed")
     wrap(sweep, "build", "point build")
     wrap(comparison, "compare", "deviation")
@@ -74,7 +72,7 @@ def parts() -> None:
     n = len(points)
     print(f"per run {total / n * 1e3:.1f} ms CPU ({n} runs)")
     order = ["points to workers (pickle)", "point build", "analytic run", "mujoco run (all)",
-             "  model compile", "  mj_step loop", "  contact reaction replay", "  slip speed",
+             "  model compile", "  mj_step loop", "  slip speed",
              "deviation", "JSON report", "results back (pickle)"]
     for part in order:
         s = spent.get(part, 0.0)

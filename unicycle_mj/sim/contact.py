@@ -91,19 +91,6 @@ class ContactReader:
         y1x, y1y = -x1y, x1x  # e_z x x1
         return GroundReaction(fz, fx * x1x + fy * x1y + fz * 0.0, fx * y1x + fy * y1y + fz * 0.0)
 
-    def replay(self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray) -> GroundReaction:
-        """The reactions at recorded samples: qpos (N, nq), qvel (N, nv) and the force u (N,)
-        [N] applied there, each through mj_forward in a data of its own (warm-started from
-        the previous sample). Arrays of shape (N,). The closed loops read the force in the run
-        instead (`unicycle_mj.sim.simulate.split_step`, warm-started from the previous step):
-        on the presets the two agree to 7e-7 N in N, 1e-12 N in F_lon, F_lat."""
-        data = mujoco.MjData(self.model)
-        out = np.full((len(u), 3), np.nan)
-        for k in range(len(u)):
-            data.qpos[:], data.qvel[:] = qpos[k], qvel[k]
-            out[k] = self.sample(data, float(u[k]))
-        return GroundReaction(*out.T)
-
     def sample(self, data: mujoco.MjData, u: float) -> GroundReaction:
         """The reaction at data's state with the control u [N]: sets data.ctrl, runs mj_forward
         (which leaves qpos, qvel and the solver's warm start as they are)."""
