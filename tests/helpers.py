@@ -115,3 +115,13 @@ def refused(capsys, argv: list[str], *words: str) -> str:
     for w in words:
         assert w in err, err
     return err
+
+
+def without_compiler(monkeypatch, tmp_path: Path, library_module) -> None:
+    """No C compiler anywhere and an empty cache, so the compiled loop of ``library_module``
+    (`analytic.compiled` or `unicycle_mj.sim.compiled`) cannot be built in this test."""
+    monkeypatch.setattr(library_module, "_LIB", library_module._Library())
+    monkeypatch.setenv("UNICYCLE_MJ_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "no-such-compiler")
+    monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang either
+    monkeypatch.setattr("sysconfig.get_config_var", lambda name: None)

@@ -27,6 +27,7 @@ from analytic.presets import preset
 from analytic.scenario import ControlMode, Scenario
 from analytic.simulate import simulate
 from analytic.state import PathState, State
+from helpers import without_compiler
 
 # The loops' differences start at ~1e-16 (C evaluates the same right-hand side in another
 # order, sympy's cse) and grow as the run amplifies them, which varies enormously: a held loop
@@ -273,11 +274,7 @@ def test_compiled_refuses_what_it_cannot_run_and_auto_falls_back():
 
 
 def test_without_a_compiler_the_python_loop_runs_and_says_so_once(monkeypatch, tmp_path):
-    monkeypatch.setattr(compiled, "_LIB", compiled._Library())
-    monkeypatch.setenv("UNICYCLE_MJ_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("CC", "no-such-compiler")
-    monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang either
-    monkeypatch.setattr("sysconfig.get_config_var", lambda name: None)
+    without_compiler(monkeypatch, tmp_path, compiled)
     sc = dataclasses.replace(preset("paper-fast"), duration=0.3)
     with pytest.warns(compiled.CompiledLoopUnavailable, match="no C compiler") as caught:
         a = simulate(sc)

@@ -32,6 +32,7 @@ from analytic.paths import (
 from analytic.presets import preset
 from analytic.scenario import ControlMode, Scenario
 from analytic.state import State
+from helpers import without_compiler
 from unicycle_mj.sim import compiled
 from unicycle_mj.sim.contact import ContactReader
 from unicycle_mj.sim.model import DEFAULT_SETTINGS, INTEGRATORS, MujocoSettings, load_model
@@ -224,11 +225,7 @@ def test_python_controllers_run_the_python_loop():
 
 
 def test_without_a_compiler_the_python_loop_runs_and_says_so_once(monkeypatch, tmp_path):
-    monkeypatch.setattr(compiled, "_LIB", compiled._Library())
-    monkeypatch.setenv("UNICYCLE_MJ_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("CC", "no-such-compiler")
-    monkeypatch.setenv("PATH", str(tmp_path))  # no cc, gcc or clang either
-    monkeypatch.setattr("sysconfig.get_config_var", lambda name: None)
+    without_compiler(monkeypatch, tmp_path, compiled)
     sc = dataclasses.replace(preset("paper-fast"), duration=0.3)
     with pytest.warns(compiled.CompiledLoopUnavailable, match="no C compiler") as caught:
         a = simulate(sc, model=MODEL)
