@@ -79,9 +79,8 @@ def test_mujoco_runs_share_one_compiled_model_and_match_a_fresh_compile(tmp_path
     from dataclasses import replace
 
     from analytic.controllers import default_controller
-    from unicycle_mj.sim.model import DEFAULT_MJCF, DEFAULT_SETTINGS
+    from unicycle_mj.sim.model import DEFAULT_MJCF, DEFAULT_SETTINGS, compiled_model
     from unicycle_mj.sim.simulate import simulate
-    from unicycle_mj.simulators import compiled_model
 
     sc = CASES["lane_change"]
     ctrl = default_controller(sc)

@@ -8,7 +8,6 @@ such a function and one `register` call here.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -93,32 +92,11 @@ def _analytic(scenario: Scenario, controller: Controller, _settings: Any) -> Tra
 
 
 def _mujoco(scenario: Scenario, controller: Controller, settings: Any) -> Trajectory:
+    from unicycle_mj.sim.model import shared_model
     from unicycle_mj.sim.simulate import simulate
 
-    return simulate(scenario, controller, settings=settings, model=_shared_model(scenario, settings))
-
-
-def _shared_model(scenario: Scenario, settings: Any) -> Any:
-    """`compiled_model` where it applies (the packaged file, hashable settings), else None
-    (`simulate` compiles its own)."""
-    if settings.mjcf is not None:
-        return None
-    try:
-        hash((scenario.params, settings))
-    except TypeError:
-        return None
-    return compiled_model(scenario.params, settings)
-
-
-@functools.lru_cache(maxsize=16)
-def compiled_model(params: Any, settings: Any) -> Any:
-    """The packaged MJCF compiled for ``params`` and ``settings`` (`load_model`), once per
-    process: the sweep's points share a model wherever only the scenario differs (each run has
-    its own MjData; the model is only read). Not for ``settings.mjcf``: a user's file, or one
-    it includes, may change on disk between runs."""
-    from unicycle_mj.sim.model import load_model
-
-    return load_model(params, settings=settings)
+    model = shared_model(scenario.params, settings)
+    return simulate(scenario, controller, settings=settings, model=model)
 
 
 def _mujoco_settings() -> Any:

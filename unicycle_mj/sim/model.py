@@ -8,6 +8,7 @@ second XML file exists.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields, replace
 from importlib import resources
@@ -307,6 +308,27 @@ def load_model(
         raise ModelFileError(f"MJCF file {str(path)!r} does not compile: {msg}") from None
     _check_layout(model, mjcf_path)
     return model
+
+
+def shared_model(params: Parameters, settings: MujocoSettings) -> mujoco.MjModel | None:
+    """`compiled_model` where it applies (the packaged file, hashable settings), else None
+    (compile your own with `load_model`)."""
+    if settings.mjcf is not None:
+        return None
+    try:
+        hash((params, settings))
+    except TypeError:  # a settings field holding a list
+        return None
+    return compiled_model(params, settings)
+
+
+@functools.lru_cache(maxsize=16)
+def compiled_model(params: Parameters, settings: MujocoSettings) -> mujoco.MjModel:
+    """The packaged MJCF compiled for ``params`` and ``settings`` (`load_model`), once per
+    process: runs and drawings share a model wherever only the scenario differs (each run has
+    its own MjData; the model is only read). Not for ``settings.mjcf``: a user's file, or one
+    it includes, may change on disk between runs."""
+    return load_model(params, settings=settings)
 
 
 def _check_layout(model: mujoco.MjModel, mjcf_path: str | Path | None) -> None:

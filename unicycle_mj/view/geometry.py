@@ -20,7 +20,14 @@ import rerun as rr
 from analytic.params import Parameters
 from analytic.trajectory import Trajectory
 from unicycle_mj.comparison import entity_part
-from unicycle_mj.sim.model import DEFAULT_SETTINGS, GROUND, MujocoSettings, load_model
+from unicycle_mj.sim.model import (
+    DEFAULT_SETTINGS,
+    GROUND,
+    MujocoSettings,
+    compiled_model,
+    load_model,
+    shared_model,
+)
 from unicycle_mj.sim.state import rotation_from_quat, to_mujoco
 
 TIMELINE = "time"
@@ -191,25 +198,23 @@ class Drawing:
 
 def drawing(params: Parameters, settings: MujocoSettings | None) -> Drawing:
     """The `Drawing` of the unicycle for ``params`` and ``settings`` (MuJoCo's own, default if
-    None). The packaged model is compiled once per process for equal (params, settings) and only
-    read afterwards; a user's MJCF file (``settings.mjcf``) is read again every time, so that an
-    edit shows."""
+    None), from the model the runs share (`unicycle_mj.sim.model.shared_model`), made once per
+    process for equal (params, settings); a user's MJCF file (``settings.mjcf``) is read again
+    every time, so that an edit shows."""
     settings = settings or DEFAULT_SETTINGS
-    if settings.mjcf is None:
-        try:
-            return _packaged_drawing(params, settings)
-        except TypeError:  # unhashable settings (a field holding a list): no cache
-            pass
-    return _drawing(params, settings)
+    if shared_model(params, settings) is None:
+        return _drawing(load_model(params, settings=settings))
+    return _packaged_drawing(params, settings)
 
 
-def _drawing(params: Parameters, settings: MujocoSettings) -> Drawing:
-    model = load_model(params, settings=settings)
+def _drawing(model: mujoco.MjModel) -> Drawing:
     nodes = body_tree(model)
     return Drawing(model, nodes, drawable_geoms(model, nodes))
 
 
-_packaged_drawing = functools.lru_cache(maxsize=8)(_drawing)
+@functools.lru_cache(maxsize=8)
+def _packaged_drawing(params: Parameters, settings: MujocoSettings) -> Drawing:
+    return _drawing(compiled_model(params, settings))
 
 
 def drawable_geoms(model: mujoco.MjModel, nodes: list[BodyNode]) -> list[tuple[str, list]]:
