@@ -71,7 +71,6 @@ SPLIT_INTEGRATORS = (
 )
 """The integrators whose mj_step the loops run split after its mj_forward (all of
 `unicycle_mj.sim.model.INTEGRATORS`)."""
-_CFLAGS = ("-O2", "-std=c11", "-fPIC", "-shared", "-ffp-contract=off")
 _FRESNEL_SIGNATURE = b"void (double, double *, double *)"
 
 
@@ -210,11 +209,6 @@ def source_path() -> FilePath:
     return FilePath(str(resources.files("unicycle_mj.sim").joinpath("_loop.c")))
 
 
-def cache_dir() -> FilePath:
-    """Where the built library is kept (`analytic.native.cache_dir`)."""
-    return native.cache_dir()
-
-
 def _mujoco_library() -> FilePath:
     folder = FilePath(mujoco.__file__).parent
     names = sorted(folder.glob("libmujoco.so*")) + sorted(folder.glob("libmujoco*.dylib"))
@@ -223,17 +217,13 @@ def _mujoco_library() -> FilePath:
     return names[0]
 
 
-def _compiler() -> str:
-    return native.compiler()
-
-
 def library_path() -> FilePath:
     """The cached library's file name for this source, mujoco and compiler (not built)."""
     return native.library_path(
         "_loop",
         source_path().read_bytes(),
         (str(UCM_VERSION), mujoco.__version__, str(_mujoco_library())),
-        _CFLAGS,
+        native.CFLAGS,
     )
 
 
@@ -244,7 +234,7 @@ def build(force: bool = False) -> FilePath:
     return native.build(
         library_path(),
         source_path(),
-        _CFLAGS,
+        native.CFLAGS,
         before=(f"-I{include}",),
         after=(str(mj), f"-Wl,-rpath,{mj.parent}", "-lm"),
         force=force,
