@@ -4,6 +4,7 @@ Python loop where the compiled one cannot run, said once."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
@@ -34,6 +35,7 @@ from analytic.scenario import ControlMode, Scenario
 from analytic.state import State
 from helpers import without_compiler
 from unicycle_mj.sim import compiled
+from unicycle_mj.sim import simulate as simulate_module
 from unicycle_mj.sim.contact import ContactReader
 from unicycle_mj.sim.model import DEFAULT_SETTINGS, INTEGRATORS, MujocoSettings, load_model
 from unicycle_mj.sim.simulate import simulate, split_step
@@ -209,6 +211,49 @@ def test_the_split_step_is_mj_step(integrator, fwdinv):
             assert d.time == step.time
     assert step.time > 1.0 and not np.any(step.warning.number)
     assert np.ptp(step.qvel) > 1.0  # the run moved
+
+
+# ----------------------------------------------------------------------------- MuJoCo's timers
+def test_the_runs_step_with_mujocos_timers_off():
+    """The bindings' clock of MuJoCo's profiling timers (mjcb_time) is off while a run steps,
+    for a Python controller called in it too, and back afterwards, also after a failing run."""
+    slot = simulate_module._timer_slot()
+    assert slot is not None and slot.value  # the bindings installed one: there is a gain here
+    clock = slot.value
+    sc = dataclasses.replace(preset("paper-fast"), duration=0.2)
+    inner = PolePlacement.design(sc.speed, sc.params)
+    seen = []
+
+    class Watching:
+        def __init__(self, fail_at: int | None = None) -> None:
+            self.fail_at = fail_at
+
+        def force(self, x, q):
+            seen.append(slot.value)
+            if len(seen) == self.fail_at:
+                raise ValueError("the controller failed")
+            return inner.force(x, q)
+
+    assert simulate(sc, Watching(), model=MODEL).status.ok
+    assert slot.value == clock and len(seen) > 100
+    with pytest.raises(ValueError, match="failed"):
+        simulate(sc, Watching(fail_at=len(seen) + 50), model=MODEL)
+    assert set(seen) == {None}
+    assert slot.value == clock
+
+
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_mujocos_timers_change_no_bit(monkeypatch, loop):
+    """With the timers on (the bindings' setting) a run is the same to the bit: they only time."""
+    sc = preset("paper-fast")
+    ctrl = PolePlacement.design(sc.speed, sc.params)
+    untimed = simulate(sc, ctrl, model=MODEL, loop=loop)
+    monkeypatch.setattr(simulate_module, "mujoco_timer_off", contextlib.nullcontext)
+    timed = simulate(sc, ctrl, model=MODEL, loop=loop)
+    _same_reaction(untimed.state, timed.state)
+    _same_reaction(untimed.path, timed.path)
+    np.testing.assert_array_equal(untimed.force, timed.force)
+    _same_reaction(untimed.reaction, timed.reaction)
 
 
 # ----------------------------------------------------------------------------- fallbacks

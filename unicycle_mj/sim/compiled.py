@@ -19,10 +19,11 @@ Why C through ctypes: one small source file, no new dependency (a C compiler, wh
 platform that builds MuJoCo's Python wheels has); numba reached about the same speed but costs
 ~0.25 s per process start and 64 MB of dependencies. The law in C costs ~0.15 us per evaluation
 (perf: 1.65 Newton iterations and 0.8 Fresnel calls per evaluation on paper-fast), ~3 % of a
-continuous run; most of what separates a run from ``benchmarks/run.py``'s raw step rate is
+continuous run; most of what separates a run from MuJoCo's raw step rate (both with MuJoCo's
+profiling timers off, as every run steps: `unicycle_mj.sim.simulate.mujoco_timer_off`) is
 MuJoCo's own work on the controlled trajectory: the same forces applied open loop
 (``mj_step`` with ctrl set per sample, ``benchmarks/run.py``'s ``open_loop_vs_raw``) reach only
-~0.85-0.9 of that rate. The contact force costs no forward computation of its own: it is read
+~0.9 of that rate. The contact force costs no forward computation of its own: it is read
 after the mj_forward that the first step from each sample starts with.
 
 The library is built at first use into a cache directory (``$UNICYCLE_MJ_CACHE``, else
@@ -209,7 +210,8 @@ def source_path() -> FilePath:
     return FilePath(str(resources.files("unicycle_mj.sim").joinpath("_loop.c")))
 
 
-def _mujoco_library() -> FilePath:
+def mujoco_library() -> FilePath:
+    """The libmujoco shared library of the installed mujoco package (the one its bindings use)."""
     folder = FilePath(mujoco.__file__).parent
     names = sorted(folder.glob("libmujoco.so*")) + sorted(folder.glob("libmujoco*.dylib"))
     if not names:
@@ -222,14 +224,14 @@ def library_path() -> FilePath:
     return native.library_path(
         "_loop",
         source_path().read_bytes(),
-        (str(UCM_VERSION), mujoco.__version__, str(_mujoco_library())),
+        (str(UCM_VERSION), mujoco.__version__, str(mujoco_library())),
         native.CFLAGS,
     )
 
 
 def build(force: bool = False) -> FilePath:
     """Compile _loop.c into the cache (atomically: `analytic.native.build`)."""
-    mj = _mujoco_library()
+    mj = mujoco_library()
     include = FilePath(mujoco.__file__).parent / "include"
     return native.build(
         library_path(),

@@ -24,7 +24,7 @@ from analytic.params import TABLE_1, Parameters
 from analytic.state import State
 from analytic.trajectory import Status, Trajectory
 from unicycle_mj.sim.model import DEFAULT_SETTINGS, MujocoSettings, load_model, locked_slider_model
-from unicycle_mj.sim.simulate import WARNING_NAMES, quiet_mujoco_warnings
+from unicycle_mj.sim.simulate import WARNING_NAMES, mujoco_timer_off, quiet_mujoco_warnings
 from unicycle_mj.sim.state import full_layout, initial_data, read_state, write_state
 
 ENERGY = "mujoco_energy"
@@ -85,7 +85,7 @@ def simulate_open_loop(
     energies: list[float] = []
     status = Status()
     x = x0
-    with quiet_mujoco_warnings():
+    with quiet_mujoco_warnings(), mujoco_timer_off():
         for k in range(n + 1):
             qpos, qvel = full_layout(m, d.qpos, d.qvel)
             x = read_state(SimpleNamespace(qpos=qpos, qvel=qvel), params, x)  # type: ignore[arg-type]

@@ -20,6 +20,8 @@ state or a MuJoCo warning ends the run with a status, its time and the state.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
 import threading
 from contextlib import contextmanager
@@ -201,7 +203,7 @@ def simulate(
     d = mujoco.MjData(m)
     # mjcb_control and MuJoCo's warning handler are process-wide: one run at a time per process
     # (threads of a thread pool wait here; processes are independent)
-    with _ONE_RUN, quiet_mujoco_warnings():
+    with _ONE_RUN, quiet_mujoco_warnings(), mujoco_timer_off():
         traj = _run(scenario, ctrl, m, d, n_sub, hold, loop)
     return _as_applied(traj, m, p, settings, mjcf_path)
 
@@ -239,6 +241,37 @@ def quiet_mujoco_warnings():
 
 def _ignore(_message: str) -> None:
     pass
+
+
+@functools.cache
+def _timer_slot() -> ctypes.c_void_p | None:
+    """libmujoco's ``mjcb_time``, the clock of MuJoCo's profiling timers (None if not found)."""
+    try:
+        return ctypes.c_void_p.in_dll(ctypes.CDLL(str(compiled.mujoco_library())), "mjcb_time")
+    except (OSError, ValueError):
+        return None
+
+
+@contextmanager
+def mujoco_timer_off():
+    """MuJoCo's profiling timers (``MjData.timer``) off while a run steps, set back after.
+
+    The Python bindings install a wall clock as ``mjcb_time``, read at the start and end of every
+    stage MuJoCo times (its TM_START / TM_END): about a sixth of an RK4 step of this model
+    (``benchmarks/run.py``'s ``untimed_vs_raw``). No run reads ``MjData.timer``; with
+    ``mjcb_time`` NULL its durations stay 0 and nothing else changes: the physics is the same to
+    the bit (tested). Process-wide, like ``mjcb_control``.
+    """
+    slot = _timer_slot()
+    if slot is None:  # another platform's library name: the runs keep the timers
+        yield
+        return
+    previous = slot.value
+    slot.value = None
+    try:
+        yield
+    finally:
+        slot.value = previous
 
 
 class _Records:
