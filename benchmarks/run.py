@@ -3,13 +3,18 @@
     python benchmarks/run.py [--json FILE|-] [--repeats N] [--only analytic]
 
 Absolute times on shared machines mean little; each ratio below is the median over repeats of
-two measurements taken back to back (its range is under ``timing``). Targets:
+two measurements taken back to back (its range is under ``timing``). The raw rate is mj_step
+as the mujoco bindings set MuJoCo up, its profiling timers on; the project's runs step with
+them off (`unicycle_mj.sim.simulate.mujoco_timer_off`): untimed_vs_raw is that gain alone, and
+driver_vs_untimed the compiled loop against the raw rate without timers (the loop's own cost).
+Targets:
 driver_vs_raw >= 0.85 (the compiled loop, continuous control), python_driver_vs_raw >= 0.6
 (the Python loop, u held over each step); open_loop_vs_raw, the ceiling of driver_vs_raw: the
 MuJoCo steps of the same closed-loop run replayed open loop (mj_step with the run's recorded
-force set per sample, nstep in C) over the raw rate; analytic_vs_mujoco <= 0.5 (the analytic
-model's default loop, compiled; analytic_python_vs_mujoco is its Python loop), logging_vs_sim
-<= 0.1,
+force set per sample, nstep in C, timers off) over the raw rate; analytic_vs_mujoco <= 0.5
+(the analytic model's default loop, compiled; analytic_python_vs_mujoco is its Python loop),
+logging_vs_sim <= 0.1 (logging_fixed_vs_sim: its part without data: the sinks, the blueprint,
+the file),
 compare_vs_physics <= 5.5 (``unicycle-mj compare`` end to end in a fresh process over the raw
 mj_step time of the steps it simulates), sweep_vs_raw >= 0.7 (simulated steps per second per
 core in a sweep over the raw step rate), sweep_speedup >= 1.7 on 2 cores.
@@ -30,6 +35,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from pathlib import Path
 
 import mujoco
@@ -39,13 +45,15 @@ from analytic.presets import PRESETS, preset
 from analytic.scenario import CONTINUOUS, ControlMode
 from analytic.simulate import simulate as simulate_analytic
 from analytic.state import State
-from unicycle_mj.comparison import run_models
+from unicycle_mj.comparison import run_models, run_prefixes
 from unicycle_mj.sim.model import ACTUATOR, DEFAULT_SETTINGS, load_model
+from unicycle_mj.sim.simulate import mujoco_timer_off
 from unicycle_mj.sim.simulate import simulate as simulate_mujoco
 from unicycle_mj.sim.state import write_state
 from unicycle_mj.studies.fidelity import fidelity_study
 from unicycle_mj.studies.sweep import grid, run_sweep
-from unicycle_mj.view.layout import log_comparisons
+from unicycle_mj.view.layout import blueprint, log_comparisons
+from unicycle_mj.view.sinks import send
 
 PRESET = "paper-fast"
 STARTUP_IMPORTS = "import unicycle_mj.cli, unicycle_mj.comparison, unicycle_mj.view.layout"
@@ -71,14 +79,17 @@ def timed(fn: Callable[[], object]) -> float:
     return clock() - t
 
 
-def raw_step_rate(n: int = 20000) -> float:
-    """mj_step calls per second of the default model in C (nstep), the driver's options."""
+def raw_step_rate(n: int = 20000, timers: bool = True) -> float:
+    """mj_step calls per second of the default model in C (nstep), the driver's options; with
+    MuJoCo's profiling timers as the bindings set them, or (``timers=False``) off, as the
+    project's runs step (`mujoco_timer_off`)."""
     sc = preset(PRESET)
     m = load_model(sc.params, settings=DEFAULT_SETTINGS)
     d = mujoco.MjData(m)
     write_state(d, State(w2=sc.speed / sc.params.radius), sc.params)
     mujoco.mj_forward(m, d)
-    return n / timed(lambda: mujoco.mj_step(m, d, nstep=n))
+    with nullcontext() if timers else mujoco_timer_off():
+        return n / timed(lambda: mujoco.mj_step(m, d, nstep=n))
 
 
 def driver_step_rate(loop: str = "auto", control: ControlMode = CONTINUOUS) -> float:
@@ -101,7 +112,8 @@ def open_loop_forces() -> tuple[list[float], int]:
 
 def open_loop_step_rate(forces: list[float], n_sub: int) -> float:
     """mj_step calls per second of ``PRESET``'s run replayed open loop: from its initial
-    state, each sample's recorded force set, then ``n_sub`` steps in C (nstep)."""
+    state, each sample's recorded force set, then ``n_sub`` steps in C (nstep), the profiling
+    timers off as in the run."""
     sc = preset(PRESET)
     m = load_model(sc.params, settings=DEFAULT_SETTINGS)
     d = mujoco.MjData(m)
@@ -114,7 +126,8 @@ def open_loop_step_rate(forces: list[float], n_sub: int) -> float:
             d.ctrl[a] = u
             mujoco.mj_step(m, d, nstep=n_sub)
 
-    return len(forces) * n_sub / timed(replay)
+    with mujoco_timer_off():
+        return len(forces) * n_sub / timed(replay)
 
 
 def preset_steps(names) -> int:
@@ -131,6 +144,12 @@ def _raw(rates: list[float]) -> float:
 
 def logging_time(runs: list, path: Path) -> float:
     return timed(lambda: log_comparisons(runs, path))
+
+
+def fixed_logging_time(runs: list, path: Path) -> float:
+    """`logging_time` without the data: the sinks, the blueprint of ``runs`` and the file."""
+    layout = blueprint(run_prefixes(runs), runs)
+    return timed(lambda: send(lambda rec: None, layout, path))
 
 
 def command_time(argv: list[str], cwd: str) -> float:
@@ -163,15 +182,22 @@ def main() -> int:
 
     held = ControlMode("held", DEFAULT_SETTINGS.timestep)
     raw, drv, drv_held, py_held, py_cont, open_loop = [], [], [], [], [], []
+    untimed, drv_untimed = [], []
     forces = open_loop_forces()
     for _ in range(n):  # each loop against a raw rate taken just before it
-        drv.append(driver_step_rate() / _raw(raw))
+        rate, off = _raw(raw), raw_step_rate(timers=False)
+        untimed.append(off / rate)
+        loop_rate = driver_step_rate()
+        drv.append(loop_rate / rate)
+        drv_untimed.append(loop_rate / off)
         drv_held.append(driver_step_rate(control=held) / _raw(raw))
         py_held.append(driver_step_rate("python", held) / _raw(raw))
         py_cont.append(driver_step_rate("python") / _raw(raw))
         open_loop.append(open_loop_step_rate(*forces) / _raw(raw))
     record("raw_steps_per_s", raw)
+    record("untimed_vs_raw", untimed)
     record("driver_vs_raw", drv)
+    record("driver_vs_untimed", drv_untimed)
     record("driver_held_vs_raw", drv_held)
     record("python_driver_vs_raw", py_held)
     record("python_continuous_vs_raw", py_cont)
@@ -182,13 +208,15 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         # the main job's paired runs (both presets), then the shortest one alone
         for key, names in (("logging_vs_sim", PRESETS), ("logging_vs_sim_fast", [PRESET])):
-            ratios = []
+            ratios, fixed = [], []
             for _ in range(n):
                 t0 = clock()
                 runs = [run_models(preset(name)) for name in names]
                 t_sim = clock() - t0
                 ratios.append(logging_time(runs, Path(tmp) / "bench.rrd") / t_sim)
+                fixed.append(fixed_logging_time(runs, Path(tmp) / "bench.rrd") / t_sim)
             record(key, ratios)
+            record(key.replace("logging", "logging_fixed"), fixed)
 
         exe = str(Path(sys.executable).with_name("unicycle-mj"))
         steps = preset_steps(PRESETS)
