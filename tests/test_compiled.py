@@ -38,6 +38,7 @@ from unicycle_mj.sim import compiled
 from unicycle_mj.sim import simulate as simulate_module
 from unicycle_mj.sim.contact import ContactReader
 from unicycle_mj.sim.model import DEFAULT_SETTINGS, INTEGRATORS, MujocoSettings, load_model
+from unicycle_mj.sim.open_loop import simulate_open_loop
 from unicycle_mj.sim.simulate import simulate, split_step
 from unicycle_mj.sim.state import write_state
 
@@ -214,12 +215,24 @@ def test_the_split_step_is_mj_step(integrator, fwdinv):
 
 
 # ----------------------------------------------------------------------------- MuJoCo's timers
+def _step_duration(m: mujoco.MjModel) -> float:
+    """MjData.timer's time of 20 mj_step calls, as MuJoCo itself measured it."""
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, nstep=20)
+    return float(d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].duration)
+
+
 def test_the_runs_step_with_mujocos_timers_off():
     """The bindings' clock of MuJoCo's profiling timers (mjcb_time) is off while a run steps,
-    for a Python controller called in it too, and back afterwards, also after a failing run."""
+    for a Python controller called in it too, and back afterwards, also after a failing run;
+    MuJoCo's own timer shows it (the slot written is the one MuJoCo reads)."""
     slot = simulate_module._timer_slot()
     assert slot is not None and slot.value  # the bindings installed one: there is a gain here
     clock = slot.value
+    assert _step_duration(MODEL) > 0.0
+    with simulate_module.mujoco_timer_off():
+        assert _step_duration(MODEL) == 0.0
+    assert _step_duration(MODEL) > 0.0
     sc = dataclasses.replace(preset("paper-fast"), duration=0.2)
     inner = PolePlacement.design(sc.speed, sc.params)
     seen = []
@@ -240,6 +253,21 @@ def test_the_runs_step_with_mujocos_timers_off():
         simulate(sc, Watching(fail_at=len(seen) + 50), model=MODEL)
     assert set(seen) == {None}
     assert slot.value == clock
+    assert simulate_open_loop(sc.initial_state(), 0.1, force=1.0, params=sc.params).status.ok
+    assert slot.value == clock
+
+
+def test_overlapping_runs_set_the_timers_back_once_the_last_ends():
+    """Runs in two threads (an open-loop run takes no run lock) may end in either order."""
+    slot = simulate_module._timer_slot()
+    clock = slot.value
+    first, second = simulate_module.mujoco_timer_off(), simulate_module.mujoco_timer_off()
+    first.__enter__()
+    second.__enter__()
+    first.__exit__(None, None, None)
+    assert slot.value is None  # the second run still steps
+    second.__exit__(None, None, None)
+    assert slot.value == clock
 
 
 @pytest.mark.parametrize("loop", ["compiled", "python"])
@@ -250,10 +278,9 @@ def test_mujocos_timers_change_no_bit(monkeypatch, loop):
     untimed = simulate(sc, ctrl, model=MODEL, loop=loop)
     monkeypatch.setattr(simulate_module, "mujoco_timer_off", contextlib.nullcontext)
     timed = simulate(sc, ctrl, model=MODEL, loop=loop)
-    _same_reaction(untimed.state, timed.state)
-    _same_reaction(untimed.path, timed.path)
-    np.testing.assert_array_equal(untimed.force, timed.force)
-    _same_reaction(untimed.reaction, timed.reaction)
+    for u, v in zip((*untimed.state, *untimed.path, untimed.force, *untimed.reaction),
+                    (*timed.state, *timed.path, timed.force, *timed.reaction), strict=True):
+        np.testing.assert_array_equal(u, v)
 
 
 # ----------------------------------------------------------------------------- fallbacks

@@ -24,6 +24,7 @@ import ctypes
 import functools
 import math
 import threading
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -245,33 +246,46 @@ def _ignore(_message: str) -> None:
 
 @functools.cache
 def _timer_slot() -> ctypes.c_void_p | None:
-    """libmujoco's ``mjcb_time``, the clock of MuJoCo's profiling timers (None if not found)."""
+    """libmujoco's ``mjcb_time``, the clock of MuJoCo's profiling timers (None if not found).
+    Through ctypes: the bindings' ``set_mjcb_time(None)`` puts their own clock back, not NULL."""
     try:
         return ctypes.c_void_p.in_dll(ctypes.CDLL(str(compiled.mujoco_library())), "mjcb_time")
     except (OSError, ValueError):
         return None
 
 
+_timer_lock = threading.Lock()
+_timer_users = 0
+_timer_clock: int | None = None
+
+
 @contextmanager
-def mujoco_timer_off():
+def mujoco_timer_off() -> Iterator[None]:
     """MuJoCo's profiling timers (``MjData.timer``) off while a run steps, set back after.
 
     The Python bindings install a wall clock as ``mjcb_time``, read at the start and end of every
     stage MuJoCo times (its TM_START / TM_END): about a sixth of an RK4 step of this model
     (``benchmarks/run.py``'s ``untimed_vs_raw``). No run reads ``MjData.timer``; with
     ``mjcb_time`` NULL its durations stay 0 and nothing else changes: the physics is the same to
-    the bit (tested). Process-wide, like ``mjcb_control``.
+    the bit (tested). The slot is process-wide: runs in several threads share one "off", and
+    the clock is set back when the last of them ends, whatever order they end in.
     """
+    global _timer_users, _timer_clock
     slot = _timer_slot()
     if slot is None:  # another platform's library name: the runs keep the timers
         yield
         return
-    previous = slot.value
-    slot.value = None
+    with _timer_lock:
+        if _timer_users == 0:
+            _timer_clock, slot.value = slot.value, None
+        _timer_users += 1
     try:
         yield
     finally:
-        slot.value = previous
+        with _timer_lock:
+            _timer_users -= 1
+            if _timer_users == 0:
+                slot.value = _timer_clock
 
 
 class _Records:
