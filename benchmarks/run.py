@@ -6,15 +6,16 @@ Absolute times on shared machines mean little; each ratio below is the median ov
 two measurements taken back to back (its range is under ``timing``). The raw rate is mj_step
 as the mujoco bindings set MuJoCo up, its profiling timers on; the project's runs step with
 them off (`unicycle_mj.sim.simulate.mujoco_timer_off`): untimed_vs_raw is that gain alone, and
-driver_vs_untimed the compiled loop against the raw rate without timers (the loop's own cost).
-Targets:
+the keys ending in _untimed (or _untimed_physics) are their key's ratio against the raw rate
+without timers too: like for like, the loops' own cost. Targets (on the raw rate, as the keys
+were defined; the untimed keys say how much of that the timers are):
 driver_vs_raw >= 0.85 (the compiled loop, continuous control), python_driver_vs_raw >= 0.6
 (the Python loop, u held over each step); open_loop_vs_raw, the ceiling of driver_vs_raw: the
 MuJoCo steps of the same closed-loop run replayed open loop (mj_step with the run's recorded
 force set per sample, nstep in C, timers off) over the raw rate; analytic_vs_mujoco <= 0.5
 (the analytic model's default loop, compiled; analytic_python_vs_mujoco is its Python loop),
 logging_vs_sim <= 0.1 (logging_fixed_vs_sim: its part without data: the sinks, the blueprint,
-the file),
+the file; the _fast keys: paper-fast alone),
 compare_vs_physics <= 5.5 (``unicycle-mj compare`` end to end in a fresh process over the raw
 mj_step time of the steps it simulates), sweep_vs_raw >= 0.7 (simulated steps per second per
 core in a sweep over the raw step rate), sweep_speedup >= 1.7 on 2 cores.
@@ -148,8 +149,7 @@ def logging_time(runs: list, path: Path) -> float:
 
 def fixed_logging_time(runs: list, path: Path) -> float:
     """`logging_time` without the data: the sinks, the blueprint of ``runs`` and the file."""
-    layout = blueprint(run_prefixes(runs), runs)
-    return timed(lambda: send(lambda rec: None, layout, path))
+    return timed(lambda: send(lambda rec: None, blueprint(run_prefixes(runs), runs), path))
 
 
 def command_time(argv: list[str], cwd: str) -> float:
@@ -182,7 +182,7 @@ def main() -> int:
 
     held = ControlMode("held", DEFAULT_SETTINGS.timestep)
     raw, drv, drv_held, py_held, py_cont, open_loop = [], [], [], [], [], []
-    untimed, drv_untimed = [], []
+    untimed, drv_untimed, py_untimed = [], [], []
     forces = open_loop_forces()
     for _ in range(n):  # each loop against a raw rate taken just before it
         rate, off = _raw(raw), raw_step_rate(timers=False)
@@ -191,7 +191,10 @@ def main() -> int:
         drv.append(loop_rate / rate)
         drv_untimed.append(loop_rate / off)
         drv_held.append(driver_step_rate(control=held) / _raw(raw))
-        py_held.append(driver_step_rate("python", held) / _raw(raw))
+        rate, off = _raw(raw), raw_step_rate(timers=False)
+        loop_rate = driver_step_rate("python", held)
+        py_held.append(loop_rate / rate)
+        py_untimed.append(loop_rate / off)
         py_cont.append(driver_step_rate("python") / _raw(raw))
         open_loop.append(open_loop_step_rate(*forces) / _raw(raw))
     record("raw_steps_per_s", raw)
@@ -200,6 +203,7 @@ def main() -> int:
     record("driver_vs_untimed", drv_untimed)
     record("driver_held_vs_raw", drv_held)
     record("python_driver_vs_raw", py_held)
+    record("python_driver_vs_untimed", py_untimed)
     record("python_continuous_vs_raw", py_cont)
     record("open_loop_vs_raw", open_loop)
 
@@ -220,14 +224,16 @@ def main() -> int:
 
         exe = str(Path(sys.executable).with_name("unicycle-mj"))
         steps = preset_steps(PRESETS)
-        compare, vs_physics = [], []
+        compare, vs_physics, vs_untimed = [], [], []
         for _ in range(n):
-            rate = _raw(raw)
+            rate, off = _raw(raw), raw_step_rate(timers=False)
             t = command_time([exe, "compare", "--out", "c.rrd"], tmp)
             compare.append(t)
             vs_physics.append(t / (steps / rate))
+            vs_untimed.append(t / (steps / off))
         record("compare_s", compare)
         record("compare_vs_physics", vs_physics)
+        record("compare_vs_untimed_physics", vs_untimed)
         base = [command_time([sys.executable, "-c", "pass"], tmp) for _ in range(n)]
         imp = [
             # what `compare` imports before it runs anything (the CLI itself imports lazily)
@@ -255,20 +261,23 @@ def main() -> int:
         p.maneuver.scenario.n_steps * round(p.maneuver.scenario.sample_dt / DEFAULT_SETTINGS.timestep)
         for p in points
     )
-    speedups, per_core = [], []
+    speedups, per_core, per_core_untimed = [], [], []
     for _ in range(3):
         w = time.perf_counter()
         run_sweep(points, jobs=1)
         w1 = time.perf_counter() - w
-        rate = _raw(raw)
+        rate, off = _raw(raw), raw_step_rate(timers=False)
         w, c = time.perf_counter(), clock()
         run_sweep(points, jobs=2)
         w2, c2 = time.perf_counter() - w, clock() - c
         speedups.append(w1 / w2)
         # per core: over 2 x the elapsed time, or over the CPU time the workers used
-        per_core.append(sweep_steps / (2 * w2 if a.clock == "wall" else c2) / rate)
+        steps_per_core = sweep_steps / (2 * w2 if a.clock == "wall" else c2)
+        per_core.append(steps_per_core / rate)
+        per_core_untimed.append(steps_per_core / off)
     record("sweep_speedup", speedups)
     record("sweep_vs_raw", per_core)
+    record("sweep_vs_untimed", per_core_untimed)
 
     return _report(a, out, timing, n)
 
