@@ -13,16 +13,15 @@ runs Python for as long (what importing Rerun during the runs would be), medians
 from __future__ import annotations
 
 import argparse
-import functools
 import statistics
 import sys
 import tempfile
 import threading
 import time
 from collections import defaultdict
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+
+from timers import PartTimes
 
 ORDER = (
     "blueprint built",
@@ -60,20 +59,8 @@ def parts(repeats: int) -> None:
     import unicycle_mj.view.sinks as sinks
 
     runs, t_sim = _simulations()
-    spent: dict[str, float] = defaultdict(float)
-
-    def wrap(owner: Any, name: str, part: str) -> None:
-        fn: Callable = getattr(owner, name)
-
-        @functools.wraps(fn)
-        def timed(*args: Any, **kwargs: Any) -> Any:
-            t = time.perf_counter()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                spent[part] += time.perf_counter() - t
-
-        setattr(owner, name, timed)
+    spent = PartTimes(time.perf_counter)
+    wrap = spent.wrap
 
     wrap(layout, "blueprint", "blueprint built")
     wrap(rr.RecordingStream, "set_sinks", "sinks opened, blueprint sent")

@@ -13,14 +13,13 @@ the CLI's.
 from __future__ import annotations
 
 import argparse
-import functools
 import pickle
 import statistics
 import sys
 import time
 from collections import defaultdict
-from collections.abc import Callable
-from typing import Any
+
+from timers import PartTimes
 
 AXES = {"speed": [1.0, 2.0, 3.0, 4.0, 5.0], "path.offset": [0.5, 1.0], "path.length": [10.0, 14.0]}
 
@@ -32,22 +31,8 @@ def parts() -> None:
     import unicycle_mj.studies.sweep as sweep
     from unicycle_mj.sim import compiled
 
-    spent: dict[str, float] = defaultdict(float)
-
-    def wrap(owner: Any, name: str, part: str) -> None:
-        fn: Callable | None = getattr(owner, name, None)
-        if fn is None:  # a part the code no longer has
-            return
-
-        @functools.wraps(fn)
-        def timed(*args: Any, **kwargs: Any) -> Any:
-            t = time.process_time()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                spent[part] += time.process_time() - t
-
-        setattr(owner, name, timed)
+    spent = PartTimes(time.process_time)
+    wrap = spent.wrap
 
     wrap(analytic_sim, "simulate", "analytic run")
     wrap(mujoco_sim, "simulate", "mujoco run (all)")
