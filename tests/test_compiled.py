@@ -257,17 +257,25 @@ def test_the_runs_step_with_mujocos_timers_off():
     assert slot.value == clock
 
 
-def test_overlapping_runs_set_the_timers_back_once_the_last_ends():
-    """Runs in two threads (an open-loop run takes no run lock) may end in either order."""
-    slot = simulate_module._timer_slot()
-    clock = slot.value
-    first, second = simulate_module.mujoco_timer_off(), simulate_module.mujoco_timer_off()
+@pytest.mark.parametrize(
+    ("held", "current", "during"),
+    [
+        ("mujoco_timer_off", lambda: simulate_module._timer_slot().value, None),
+        ("quiet_mujoco_warnings", mujoco.get_mju_user_warning, simulate_module._ignore),
+    ],
+)
+def test_overlapping_runs_set_the_setting_back_once_the_last_ends(held, current, during):
+    """Runs in two threads (an open-loop run takes no run lock) may end in either order: the
+    process-wide setting a run holds is set back when the last one ends."""
+    before = current()
+    assert before is not during
+    first, second = getattr(simulate_module, held)(), getattr(simulate_module, held)()
     first.__enter__()
     second.__enter__()
     first.__exit__(None, None, None)
-    assert slot.value is None  # the second run still steps
+    assert current() is during or current() == during  # the second run still steps
     second.__exit__(None, None, None)
-    assert slot.value == clock
+    assert current() == before
 
 
 @pytest.mark.parametrize("loop", ["compiled", "python"])

@@ -24,8 +24,8 @@ import ctypes
 import functools
 import math
 import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -228,20 +228,44 @@ def _as_applied(traj: Trajectory, m: mujoco.MjModel, p, settings: MujocoSettings
     return traj
 
 
-@contextmanager
-def quiet_mujoco_warnings():
-    """MuJoCo's own warning printout (stderr, and MUJOCO_LOG.TXT in the working directory) off:
-    the warnings are counted in MjData.warning and reported with the trajectory instead."""
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(_ignore)
-    try:
-        yield
-    finally:
-        mujoco.set_mju_user_warning(previous)
+class _HeldWhileRunning:
+    """A process-wide MuJoCo setting held at ``value`` while any run uses it (`held`): set when
+    the first run starts, set back to what it was when the last ends, in whatever order runs in
+    several threads end (an open-loop run takes no run lock)."""
+
+    def __init__(self, get: Callable[[], Any], put: Callable[[Any], None], value: Any) -> None:
+        self._get, self._put, self._value = get, put, value
+        self._lock = threading.Lock()
+        self._users = 0
+        self._saved: Any = None
+
+    @contextmanager
+    def held(self) -> Iterator[None]:
+        with self._lock:
+            if self._users == 0:
+                self._saved = self._get()
+                self._put(self._value)
+            self._users += 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._users -= 1
+                if self._users == 0:
+                    self._put(self._saved)
 
 
 def _ignore(_message: str) -> None:
     pass
+
+
+_QUIET = _HeldWhileRunning(mujoco.get_mju_user_warning, mujoco.set_mju_user_warning, _ignore)
+
+
+def quiet_mujoco_warnings() -> AbstractContextManager[None]:
+    """MuJoCo's own warning printout (stderr, and MUJOCO_LOG.TXT in the working directory) off:
+    the warnings are counted in MjData.warning and reported with the trajectory instead."""
+    return _QUIET.held()
 
 
 @functools.cache
@@ -254,38 +278,25 @@ def _timer_slot() -> ctypes.c_void_p | None:
         return None
 
 
-_timer_lock = threading.Lock()
-_timer_users = 0
-_timer_clock: int | None = None
+@functools.cache
+def _timer_off() -> _HeldWhileRunning | None:
+    slot = _timer_slot()
+    if slot is None:
+        return None
+    return _HeldWhileRunning(lambda: slot.value, lambda v: setattr(slot, "value", v), None)
 
 
-@contextmanager
-def mujoco_timer_off() -> Iterator[None]:
+def mujoco_timer_off() -> AbstractContextManager[None]:
     """MuJoCo's profiling timers (``MjData.timer``) off while a run steps, set back after.
 
     The Python bindings install a wall clock as ``mjcb_time``, read at the start and end of every
     stage MuJoCo times (its TM_START / TM_END): about a sixth of an RK4 step of this model
     (``benchmarks/run.py``'s ``untimed_vs_raw``). No run reads ``MjData.timer``; with
     ``mjcb_time`` NULL its durations stay 0 and nothing else changes: the physics is the same to
-    the bit (tested). The slot is process-wide: runs in several threads share one "off", and
-    the clock is set back when the last of them ends, whatever order they end in.
+    the bit (tested). Where libmujoco is not found under its usual names the timers stay on.
     """
-    global _timer_users, _timer_clock
-    slot = _timer_slot()
-    if slot is None:  # another platform's library name: the runs keep the timers
-        yield
-        return
-    with _timer_lock:
-        if _timer_users == 0:
-            _timer_clock, slot.value = slot.value, None
-        _timer_users += 1
-    try:
-        yield
-    finally:
-        with _timer_lock:
-            _timer_users -= 1
-            if _timer_users == 0:
-                slot.value = _timer_clock
+    held = _timer_off()
+    return nullcontext() if held is None else held.held()
 
 
 class _Records:
