@@ -143,6 +143,11 @@ def _raw(rates: list[float]) -> float:
     return rates[-1]
 
 
+def _raw_and_untimed(rates: list[float]) -> tuple[float, float]:
+    """`_raw`, then the raw rate with MuJoCo's timers off, measured just after it."""
+    return _raw(rates), raw_step_rate(timers=False)
+
+
 def logging_time(runs: list, path: Path) -> float:
     return timed(lambda: log_comparisons(runs, path))
 
@@ -185,13 +190,13 @@ def main() -> int:
     untimed, drv_untimed, py_untimed = [], [], []
     forces = open_loop_forces()
     for _ in range(n):  # each loop against a raw rate taken just before it
-        rate, off = _raw(raw), raw_step_rate(timers=False)
+        rate, off = _raw_and_untimed(raw)
         untimed.append(off / rate)
         loop_rate = driver_step_rate()
         drv.append(loop_rate / rate)
         drv_untimed.append(loop_rate / off)
         drv_held.append(driver_step_rate(control=held) / _raw(raw))
-        rate, off = _raw(raw), raw_step_rate(timers=False)
+        rate, off = _raw_and_untimed(raw)
         loop_rate = driver_step_rate("python", held)
         py_held.append(loop_rate / rate)
         py_untimed.append(loop_rate / off)
@@ -226,7 +231,7 @@ def main() -> int:
         steps = preset_steps(PRESETS)
         compare, vs_physics, vs_untimed = [], [], []
         for _ in range(n):
-            rate, off = _raw(raw), raw_step_rate(timers=False)
+            rate, off = _raw_and_untimed(raw)
             t = command_time([exe, "compare", "--out", "c.rrd"], tmp)
             compare.append(t)
             vs_physics.append(t / (steps / rate))
@@ -266,7 +271,7 @@ def main() -> int:
         w = time.perf_counter()
         run_sweep(points, jobs=1)
         w1 = time.perf_counter() - w
-        rate, off = _raw(raw), raw_step_rate(timers=False)
+        rate, off = _raw_and_untimed(raw)
         w, c = time.perf_counter(), clock()
         run_sweep(points, jobs=2)
         w2, c2 = time.perf_counter() - w, clock() - c
