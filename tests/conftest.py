@@ -1,6 +1,8 @@
 """Fixtures shared by the test modules; plain helper functions are in helpers.py."""
 
+import compileall
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -8,8 +10,15 @@ import pytest
 from analytic.params import TABLE_1
 from helpers import need
 
+ROOT = Path(__file__).resolve().parent.parent
+
 
 def pytest_configure(config: pytest.Config) -> None:
+    # The project's bytecode, written once as an install writes it: the test machines set
+    # PYTHONDONTWRITEBYTECODE, so every command a test starts would otherwise compile the
+    # project's ~170 modules again (~0.1 s of CPU each time).
+    for package in ("analytic", "unicycle_mj"):
+        compileall.compile_dir(ROOT / package, quiet=1)
     config.addinivalue_line(
         "markers", "needs(*parts): system parts or extras the test needs (helpers.PARTS); "
         "missing, it is skipped with the reason, or fails under CI=true")

@@ -1,7 +1,6 @@
-"""``python -m unicycle_mj.cli``: the same as the ``unicycle-mj`` command."""
+"""``python -m unicycle_mj.cli``: the same as the ``unicycle-mj`` command (`entry`: its exit
+without the interpreter's teardown too)."""
 
-import sys
+from unicycle_mj.cli import entry
 
-from unicycle_mj.cli import main
-
-sys.exit(main())
+entry()
