@@ -12,12 +12,13 @@ from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numpy as np
+import pytest
 
 from analytic.controllers import ActuatorLimit, PolePlacement
 from analytic.presets import preset
 from analytic.scenario import ControlMode
 from analytic.simulate import simulate as simulate_analytic
-from unicycle_mj.comparison import run_models
+from unicycle_mj.comparison import concurrently, run_models
 from unicycle_mj.sim import compiled
 from unicycle_mj.sim import simulate as simulate_module
 from unicycle_mj.sim.model import load_model
@@ -153,3 +154,45 @@ def test_the_sweep_command_on_threads(tmp_path, capsys):
         out[flags[-1]] = report
     assert out["--threads"] == out["1"] and len(out["1"]["runs"]) == 2
     assert "on 2 thread(s)" in capsys.readouterr().err
+
+
+def test_concurrently_runs_the_calls_at_once_and_keeps_their_order():
+    """`concurrently`: each call in its own thread (a barrier of three is met), the results in
+    the calls' order, and of two failures the first in order raises, once every call ended."""
+    meet = threading.Barrier(3, timeout=30)
+    ended: list[int] = []
+
+    def call(i: int, fail: bool = False) -> int:
+        meet.wait()
+        ended.append(i)
+        if fail:
+            raise ValueError(f"call {i}")
+        return 10 * i
+
+    assert concurrently([lambda i=i: call(i) for i in range(3)]) == [0, 10, 20]
+    ended.clear()
+    calls = [lambda: call(0), lambda: call(1, fail=True), lambda: call(2, fail=True)]
+    with pytest.raises(ValueError, match="call 1"):
+        concurrently(calls)
+    assert sorted(ended) == [0, 1, 2]
+    assert concurrently([lambda: call_alone()]) == ["alone"]
+
+
+def call_alone() -> str:
+    assert threading.current_thread() is threading.main_thread()  # one call: no thread
+    return "alone"
+
+
+def test_compare_flies_its_comparisons_at_once_as_one_after_another(tmp_path):
+    """``compare`` flies both presets' models at once; its JSON equals the comparisons run one
+    after another in one thread."""
+    from unicycle_mj.cli import main
+
+    path = tmp_path / "c.json"
+    assert main(["compare", "--json", str(path), "--duration", "1.5"]) == 0
+    report = json.loads(path.read_text())
+    alone = [run_models(dataclasses.replace(preset(name), duration=1.5)).report()
+             for name in ("paper-slow", "paper-fast")]
+    assert [r["deviation"] for r in report["runs"]] == [r["deviation"] for r in alone]
+    assert [r["models"] for r in report["runs"]] == json.loads(json.dumps(
+        [r["models"] for r in alone]))

@@ -10,12 +10,13 @@ from __future__ import annotations
 import contextlib
 import copy
 import dataclasses
+import functools
 import re
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 from analytic.controllers import Controller, default_controller, describe_controller
 from analytic.scenario import Scenario
@@ -23,6 +24,8 @@ from analytic.trajectory import Trajectory
 from unicycle_mj.deviation import Deviation, compare
 from unicycle_mj.simulators import REFERENCE, SIMULATORS, check_models, settings_for
 from unicycle_mj.verdict import Verdict, check_tolerances, judge
+
+R = TypeVar("R")
 
 DEFAULT_MODELS = (REFERENCE, "mujoco")
 
@@ -163,10 +166,9 @@ def run_models(
     def fly(name: str) -> Trajectory:
         return SIMULATORS[name].simulate(scenario, copy.deepcopy(ctrl), used[name])
 
-    if threads and len(names) > 1 and watch is None:
-        with ThreadPoolExecutor(len(names), thread_name_prefix="unicycle-model") as ex:
-            futures = {n: ex.submit(fly, n) for n in names}
-            runs = {n: f.result() for n, f in futures.items()}
+    if threads and watch is None:
+        runs = dict(zip(names, concurrently([functools.partial(fly, n) for n in names],
+                                            "unicycle-model"), strict=True))
     else:
         runs = {}
         for n in names:
@@ -175,6 +177,17 @@ def run_models(
     ref = runs[REFERENCE]
     deviations = {n: compare(ref, tr) for n, tr in runs.items() if n != REFERENCE}
     return Comparison(scenario, ctrl, used, runs, deviations, tolerances=overrides)
+
+
+def concurrently(calls: Sequence[Callable[[], R]], name: str = "unicycle-run") -> list[R]:
+    """Each of ``calls``' results, in order, the calls run at once, one thread each (threads
+    named ``name``): for runs whose loops step without the GIL (the compiled loops), which then
+    share the cores. The first call (in order) that raised raises here, after all have ended."""
+    if len(calls) < 2:
+        return [call() for call in calls]
+    with ThreadPoolExecutor(len(calls), thread_name_prefix=name) as ex:
+        futures = [ex.submit(call) for call in calls]
+        return [f.result() for f in futures]
 
 
 def entity_part(name: str) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import threading
 from collections.abc import Callable
@@ -227,7 +228,7 @@ def import_meanwhile(name: str) -> Callable[[], ModuleType]:
 
 
 def cmd_compare(a: argparse.Namespace) -> int:
-    from unicycle_mj.comparison import run_models
+    from unicycle_mj.comparison import concurrently, run_models
     from unicycle_mj.verdict import parse_tolerances
 
     maneuvers = maneuvers_from_args(a)
@@ -244,13 +245,20 @@ def cmd_compare(a: argparse.Namespace) -> int:
     export = export_step(a, [m.scenario.name for m in maneuvers])
     live = live_stream(a, maneuvers) if a.live else None
     viewers = {} if live is not None else {"spawn": a.spawn, "connect_url": a.connect}
-    # Rerun (about a third of the command's CPU) is imported while the models fly, and the
-    # models of a comparison fly at once: the compiled loops step without the GIL
+    # Rerun (about a third of the command's CPU) is imported while the models fly, and every
+    # model of every comparison flies at once: the compiled loops step without the GIL (a live
+    # stream shows one model after another)
     logs = bool(a.out or a.serve or any(viewers.values()))
     layout = import_meanwhile("unicycle_mj.view.layout") if logs else None
-    runs = [run_models(m.scenario, m.controller, m.models, m.settings, tol,
-                       watch=live.watch(i) if live else None, threads=True)
-            for i, (m, tol) in enumerate(zip(maneuvers, tolerances, strict=True))]
+    if live is None:
+        runs = concurrently([
+            functools.partial(run_models, m.scenario, m.controller, m.models, m.settings, tol,
+                              threads=True)
+            for m, tol in zip(maneuvers, tolerances, strict=True)])
+    else:
+        runs = [run_models(m.scenario, m.controller, m.models, m.settings, tol,
+                           watch=live.watch(i))
+                for i, (m, tol) in enumerate(zip(maneuvers, tolerances, strict=True))]
     verdicts = [r.verdict for r in runs]
     report = {"passed": all(v.passed for v in verdicts), "runs": [r.report() for r in runs]}
     table = "\n\n".join(format_run(r) for r in runs)
