@@ -145,3 +145,35 @@ def pool_context() -> multiprocessing.context.BaseContext | None:
     if sys.platform.startswith("linux") and threading.active_count() == 1:
         return multiprocessing.get_context("fork")
     return None
+
+
+_OWN_COLLECTOR = [False]
+
+
+def own_collector() -> None:
+    """This process runs one command and ends (the console script): its imports may pause the
+    cyclic garbage collector (`imports_uncollected`). A library caller's collector is left alone."""
+    _OWN_COLLECTOR[0] = True
+
+
+@contextmanager
+def imports_uncollected() -> Iterator[None]:
+    """Within, in a process that `own_collector` marked, the cyclic garbage collector is off;
+    after, every object then alive is frozen (`gc.freeze`: no later collection scans it) and
+    the collector is on again, as it was.
+
+    Imports make ~10^6 objects that live as long as the process (modules, classes, functions,
+    Rerun's and numpy's tables); collecting while they are made frees none of them, and its
+    full collections scanned them again and again: ~0.07 s of the ~1.1 s of CPU of a
+    ``compare`` (benchmarks/run.py's ``compare_s``). Elsewhere a no-op."""
+    import gc
+
+    if not _OWN_COLLECTOR[0] or not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        gc.enable()

@@ -40,6 +40,9 @@ def entry() -> NoReturn:
     loading GLFW (~0.06-0.1 s of every start).
     """
     os.environ.setdefault("MUJOCO_GL", "disable")
+    from unicycle_mj.lifetime import own_collector
+
+    own_collector()  # its imports pause the garbage collector (`imports_uncollected`)
     code = main()
     for stream in (sys.stdout, sys.stderr):
         try:
@@ -50,8 +53,11 @@ def entry() -> NoReturn:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from unicycle_mj.lifetime import imports_uncollected
+
     try:
-        ap = build_parser()
+        with imports_uncollected():  # the registries' modules, numpy, scipy
+            ap = build_parser()
     except UnicycleError as e:  # the project's metadata is missing: no registry can load
         print(f"unicycle-mj: error: {e}", file=sys.stderr)
         return EXIT_USAGE

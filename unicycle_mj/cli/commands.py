@@ -33,6 +33,7 @@ from unicycle_mj.cli.outputs import (
     web_step,
 )
 from unicycle_mj.cli.text import fmt, format_run, split_timing, sweep_table
+from unicycle_mj.lifetime import imports_uncollected
 
 
 def accepts(func: Any, name: str) -> bool:
@@ -213,7 +214,8 @@ def import_meanwhile(name: str) -> Callable[[], ModuleType]:
 
     def load() -> None:
         try:
-            box["module"] = importlib.import_module(name)
+            with imports_uncollected():
+                box["module"] = importlib.import_module(name)
         except BaseException:  # noqa: BLE001 - imported again below, where it raises
             pass
 
