@@ -176,6 +176,7 @@ def test_concurrently_runs_the_calls_at_once_and_keeps_their_order():
         concurrently(calls)
     assert sorted(ended) == [0, 1, 2]
     assert concurrently([lambda: call_alone()]) == ["alone"]
+    assert concurrently([call_alone, call_alone], workers=1) == ["alone", "alone"]
 
 
 def call_alone() -> str:

@@ -11,6 +11,7 @@ import contextlib
 import copy
 import dataclasses
 import functools
+import os
 import re
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -179,15 +180,24 @@ def run_models(
     return Comparison(scenario, ctrl, used, runs, deviations, tolerances=overrides)
 
 
-def concurrently(calls: Sequence[Callable[[], R]], name: str = "unicycle-run") -> list[R]:
+def concurrently(calls: Sequence[Callable[[], R]], name: str = "unicycle-run",
+                 workers: int | None = None) -> list[R]:
     """Each of ``calls``' results, in order, the calls run at once, one thread each (threads
-    named ``name``): for runs whose loops step without the GIL (the compiled loops), which then
-    share the cores. The first call (in order) that raised raises here, after all have ended."""
-    if len(calls) < 2:
+    named ``name``), at most ``workers`` at a time (default: all): for runs whose loops step
+    without the GIL (the compiled loops), which then share the cores. The first call (in order)
+    that raised raises here, after all have ended."""
+    n = min(len(calls), workers or len(calls))
+    if n < 2:
         return [call() for call in calls]
-    with ThreadPoolExecutor(len(calls), thread_name_prefix=name) as ex:
+    with ThreadPoolExecutor(n, thread_name_prefix=name) as ex:
         futures = [ex.submit(call) for call in calls]
         return [f.result() for f in futures]
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system says)."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity is not None else os.cpu_count() or 1
 
 
 def entity_part(name: str) -> str:

@@ -230,7 +230,7 @@ def import_meanwhile(name: str) -> Callable[[], ModuleType]:
 
 
 def cmd_compare(a: argparse.Namespace) -> int:
-    from unicycle_mj.comparison import concurrently, run_models
+    from unicycle_mj.comparison import concurrently, run_models, usable_cores
     from unicycle_mj.verdict import parse_tolerances
 
     maneuvers = maneuvers_from_args(a)
@@ -247,16 +247,18 @@ def cmd_compare(a: argparse.Namespace) -> int:
     export = export_step(a, [m.scenario.name for m in maneuvers])
     live = live_stream(a, maneuvers) if a.live else None
     viewers = {} if live is not None else {"spawn": a.spawn, "connect_url": a.connect}
-    # Rerun (about a third of the command's CPU) is imported while the models fly, and every
-    # model of every comparison flies at once: the compiled loops step without the GIL (a live
-    # stream shows one model after another)
+    # Rerun (about a third of the command's CPU) is imported while the models fly; the
+    # comparisons fly at once on the other cores (on two: one after another) and the models of
+    # each at once: the compiled loops step without the GIL. A live stream shows one model
+    # after another.
     logs = bool(a.out or a.serve or any(viewers.values()))
     layout = import_meanwhile("unicycle_mj.view.layout") if logs else None
     if live is None:
         runs = concurrently([
             functools.partial(run_models, m.scenario, m.controller, m.models, m.settings, tol,
                               threads=True)
-            for m, tol in zip(maneuvers, tolerances, strict=True)])
+            for m, tol in zip(maneuvers, tolerances, strict=True)],
+            workers=max(1, usable_cores() - 1) if logs else None)
     else:
         runs = [run_models(m.scenario, m.controller, m.models, m.settings, tol,
                            watch=live.watch(i))
