@@ -26,17 +26,25 @@ OPTIONAL_PACKAGES = ("drake",)
 
 
 def versions() -> dict[str, str | None]:
-    """The installed version of each of `PACKAGES` (None where one is not installed)."""
+    """The installed version of each of `PACKAGES` (None where one is not installed) and of
+    the `OPTIONAL_PACKAGES` installed."""
+    return dict(_installed_versions())
+
+
+@lru_cache(maxsize=1)
+def _installed_versions() -> tuple[tuple[str, str | None], ...]:
+    # read once a process: each lookup parses a distribution's whole METADATA (~3 ms each;
+    # a recording's provenance asked twice)
     from importlib.metadata import PackageNotFoundError, version
 
-    out: dict[str, str | None] = {}
+    out: list[tuple[str, str | None]] = []
     for name in PACKAGES + OPTIONAL_PACKAGES:
         try:
-            out[name] = version(name)
+            out.append((name, version(name)))
         except PackageNotFoundError:
             if name in PACKAGES:
-                out[name] = None
-    return out
+                out.append((name, None))
+    return tuple(out)
 
 
 @lru_cache(maxsize=32)
