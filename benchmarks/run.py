@@ -36,6 +36,7 @@ shows here.
 from __future__ import annotations
 
 import argparse
+import compileall
 import dataclasses
 import json
 import resource
@@ -274,6 +275,10 @@ def compare_section(n: int, record: Record) -> None:
     """``unicycle-mj compare`` end to end in a fresh process over the raw mj_step time of the
     steps it simulates; the imports it pays before it runs anything."""
     raw: list[float] = []
+    # the project's bytecode first, as an install writes it (a machine that sets
+    # PYTHONDONTWRITEBYTECODE would have each command compile ~170 modules, ~0.1 s)
+    for package in ("analytic", "unicycle_mj"):
+        compileall.compile_dir(Path(__file__).resolve().parent.parent / package, quiet=1)
     with tempfile.TemporaryDirectory() as tmp:
         exe = str(Path(sys.executable).with_name("unicycle-mj"))
         steps = preset_steps(PRESETS)
