@@ -7,19 +7,19 @@ two measurements taken back to back (its range is under ``timing``). The raw rat
 as the mujoco bindings set MuJoCo up, its profiling timers on; the project's runs step with
 them off (`unicycle_mj.sim.simulate.mujoco_timer_off`): untimed_vs_raw is that gain alone, and
 the keys ending in _untimed (or _untimed_physics) are their key's ratio against the raw rate
-without timers too: like for like, the loops' own cost. Targets (on the raw rate, as the keys
-were defined; the untimed keys say how much of that the timers are):
-driver_vs_raw >= 0.85 (the compiled loop, continuous control), python_driver_vs_raw >= 0.7
+without timers too: like for like, the loops' own cost. Targets (`TARGETS`; on the raw rate, as the
+keys were defined; the untimed keys say how much of that the timers are):
+driver_vs_raw (the compiled loop, continuous control), python_driver_vs_raw
 (the Python loop, u held over each step); open_loop_vs_raw, the ceiling of driver_vs_raw: the
 MuJoCo steps of the same closed-loop run replayed open loop (mj_step with the run's recorded
-force set per sample, nstep in C, timers off) over the raw rate; analytic_vs_mujoco <= 0.5
+force set per sample, nstep in C, timers off) over the raw rate; analytic_vs_mujoco
 (the analytic model's default loop, compiled; analytic_python_vs_mujoco is its Python loop),
-logging_vs_sim <= 0.1 (logging_fixed_vs_sim: its part without data: the sinks, the blueprint,
+logging_vs_sim (logging_fixed_vs_sim: its part without data: the sinks, the blueprint,
 the file; the _fast keys: paper-fast alone),
-compare_vs_physics <= 2.5 (``unicycle-mj compare`` end to end in a fresh process over the raw
-mj_step time of the steps it simulates), sweep_vs_raw >= 0.7 (simulated steps per second per
-core in a sweep over the raw step rate), sweep_speedup >= 1.7 on 2 cores
-(worker processes), sweep_threads_speedup >= 1.8 with two free cores (two threads of one
+compare_vs_physics (``unicycle-mj compare`` end to end in a fresh process over the raw
+mj_step time of the steps it simulates), sweep_vs_raw (simulated steps per second per
+core in a sweep over the raw step rate), sweep_speedup on 2 cores
+(worker processes), sweep_threads_speedup with two free cores (two threads of one
 process: the compiled loops step without the GIL, nothing starts or imports).
 gym_<model>_vs_stepper (where the extra ``gym`` is installed): environment steps per second
 (`unicycle_mj.gym`, the paper's law as the agent, one control period of 10 ms a step) over the
@@ -440,10 +440,39 @@ def gym_section(n: int, record: Record) -> None:
     envs.close()
 
 
+TARGETS: dict[str, tuple[str, float]] = {
+    "driver_vs_raw": (">=", 0.85),
+    "python_driver_vs_raw": (">=", 0.7),
+    "analytic_vs_mujoco": ("<=", 0.5),
+    "logging_vs_sim": ("<=", 0.1),
+    "compare_vs_physics": ("<=", 2.5),
+    "sweep_vs_raw": (">=", 0.7),
+    "sweep_speedup": (">=", 1.7),
+    "sweep_threads_speedup": (">=", 1.8),
+}
+"""Each targeted key's target (the module docstring says what each measures): the median of
+its repeats against it."""
+
+
+def meets(key: str, value: float) -> bool | None:
+    """Whether ``value`` of ``key`` meets its target (None: the key has none)."""
+    if key not in TARGETS:
+        return None
+    op, bound = TARGETS[key]
+    return value >= bound if op == ">=" else value <= bound
+
+
 def _report(a: argparse.Namespace, out: dict, timing: dict, n: int) -> int:
-    report = {**out, "timing": timing, "repeats": n, "preset": PRESET, "clock": a.clock}
+    met = {k: meets(k, v) for k, v in out.items() if k in TARGETS}
+    report = {**out, "timing": timing, "repeats": n, "preset": PRESET, "clock": a.clock,
+              "targets": {k: {"target": " ".join(map(str, TARGETS[k])), "met": m}
+                          for k, m in met.items()}}
     for k, v in out.items():
-        print(f"{k:<20} {v:.4g}", file=sys.stderr if a.json == "-" else sys.stdout)
+        lo, hi = timing[f"{k}_range"]
+        verdict = (f"  target {TARGETS[k][0]} {TARGETS[k][1]:g}: "
+                   f"{'met' if met[k] else 'NOT met'}") if k in met else ""
+        print(f"{k:<26} {v:.4g} [{lo:.4g}-{hi:.4g}]{verdict}",
+              file=sys.stderr if a.json == "-" else sys.stdout)
     if a.json:
         text = json.dumps(report, indent=2)
         if a.json == "-":
