@@ -162,8 +162,9 @@ def closed_loop(
     ctrl = controller if controller is not None else default_controller(scenario)
     native_run = _compiled(scenario, ctrl, state_rates, loop)
     # DOP853 evaluates the law at its stages: memory in attributes must not act on the force
+    # (the compiled loop's u = -K y has no attributes to change, so no run of it is watched)
     engine = "analytic model" if model == "analytic" else model  # a failure's words
-    law = Law(ctrl, scenario, engine, staged=True)
+    law = Law(ctrl, scenario, engine, staged=native_run is None)
     stepper = _NodeStepper(scenario, law, state_rates, native_run)
     return ClosedLoop(SampledLoop(scenario, law, model), stepper, 1)
 
