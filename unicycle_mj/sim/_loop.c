@@ -22,7 +22,7 @@
 
 #include <mujoco/mujoco.h>
 
-#define UCM_VERSION 6
+#define UCM_VERSION 7
 
 enum { UCM_CONTINUOUS = 0, UCM_HELD = 1 };
 enum { UCM_PATH_PIECES = 0, UCM_PATH_STRAIGHT = 1, UCM_PATH_CIRCLE = 2 };
@@ -498,6 +498,22 @@ int ucm_advance(ucm_ctx* c, int n_steps) {
   }
   active = previous_active;
   if (rc == UCM_OK) rc = record(c);
+  return rc;
+}
+
+// ucm_advance up to max_rows times, stopping after the first call that does not return
+// UCM_OK; *done: the calls made. Python calls it once for a stretch of samples that need no
+// report, so a run takes the GIL back once a stretch, not once a sample (beside a thread
+// that holds the GIL, each taking waits up to its switch interval).
+int ucm_advance_rows(ucm_ctx* c, int n_steps, int max_rows, int* done) {
+  int rc = UCM_OK;
+  int k = 0;
+  while (k < max_rows) {
+    rc = ucm_advance(c, n_steps);
+    k++;
+    if (rc != UCM_OK) break;
+  }
+  *done = k;
   return rc;
 }
 

@@ -57,11 +57,15 @@ import numpy as np
 from analytic import native
 from analytic.compiled import gains_of as gains_of  # the same K for both loops
 
-UCM_VERSION = 6
+UCM_VERSION = 7
 CONTINUOUS, HELD = 0, 1
 PATH_PIECES, PATH_STRAIGHT, PATH_CIRCLE = 0, 1, 2
 OK, WARNING, CALLBACK_ERROR, FLAGGED = 0, 1, 2, 3
 N_ROW = 16  # State (10), PathState (3), u, x_P', y_P'
+RUN_AHEAD = 256
+"""Samples `CompiledLoop.advance` steps in one call into C at most (fewer where a sample needs
+a report): a run takes the GIL back once per stretch, and a live viewer still sees the run
+arrive a few seconds of simulated time at a time."""
 PIECE_FIELDS = 16
 N_GAUSS = 24
 SPLIT_INTEGRATORS = (
@@ -272,6 +276,9 @@ def _open() -> ctypes.CDLL:
         raise OSError("piece table layout differs from compiled.py's")
     lib.ucm_advance.argtypes = [ctypes.c_void_p, ctypes.c_int]
     lib.ucm_advance.restype = ctypes.c_int
+    lib.ucm_advance_rows.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int,
+                                     ctypes.POINTER(ctypes.c_int)]
+    lib.ucm_advance_rows.restype = ctypes.c_int
     lib.ucm_frame.argtypes = [ctypes.c_void_p, ctypes.c_double, _P]
     lib.ucm_frame.restype = None
     lib.ucm_locate.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
@@ -508,16 +515,34 @@ class CompiledLoop:
         c.contact_ids[:] = tuple(contact_ids)
         self.ctx = c
         self._ptr = ctypes.addressof(c)
-        self._advance = lib.ucm_advance
+        self._advance_rows = lib.ucm_advance_rows
+        self._done = ctypes.c_int(0)
+        self._ok_ahead = 0  # rows C recorded ahead of the caller, each OK
+        self._last: int | None = None  # the code of the stretch's last call, not yet returned
         self._lib, self._model = lib, model
 
     def advance(self, n_steps: int) -> int:
         """Run ``n_steps`` steps and record the next row: OK, FLAGGED (recorded, to be
         checked), or WARNING (nothing recorded).
 
+        C steps up to `RUN_AHEAD` samples in one call, up to the first that is not OK; the
+        calls after it return those samples' codes without stepping (every call of a run
+        has the same ``n_steps``), and `rows` counts the rows returned. The run stops where
+        its caller would: at a flagged row, a warning or the last row.
+
         Raises whatever the global projection (Python) raised.
         """
-        rc = self._advance(self._ptr, n_steps)
+        if self._ok_ahead:
+            self._ok_ahead -= 1
+            return OK
+        if self._last is not None:
+            rc, self._last = self._last, None
+        else:
+            c = self.ctx
+            stretch = min(RUN_AHEAD, c.n_rows - c.row) if n_steps > 0 else 1
+            rc = self._advance_rows(self._ptr, n_steps, max(stretch, 1), self._done)
+            if self._done.value > 1:
+                self._ok_ahead, self._last, rc = self._done.value - 2, rc, OK
         if rc == CALLBACK_ERROR:
             _raise(self._errors, "the compiled loop ran past its record arrays")
         return rc
@@ -529,8 +554,9 @@ class CompiledLoop:
 
     @property
     def rows(self) -> int:
-        """Rows recorded so far."""
-        return self.ctx.row
+        """Rows recorded so far, as `advance` returned them."""
+        ahead = self._ok_ahead + (self._last in (OK, FLAGGED))
+        return self.ctx.row - ahead
 
     def running(self) -> contextlib.AbstractContextManager[None]:
         """Nothing to set up of its own around a run: the caller holds MuJoCo's callbacks at
