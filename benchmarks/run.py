@@ -28,6 +28,8 @@ same model's own closed loop stepping the same held run with the law in-process 
 cost is the hand-over to the agent at each control instant. gym_<model>_steps_per_s: the
 environment's rate; gym_vector_vs_single: four analytic environments in a SyncVectorEnv,
 environment steps per second over one environment's.
+suite_cpu_s and suite_wall_s (``--only suite``, not in the default sections): the whole test
+suite as ``make test`` runs it, its CPU [s] (pytest and every process it waited for) and wall [s].
 fidelity_quick_vs_pair is the quick fidelity study (the test suite's version) against one
 paired run of the same preset; the test suite asserts no times, so a study that becomes slow
 shows here.
@@ -178,9 +180,11 @@ def main() -> int:
     ap.add_argument("--json", metavar="FILE|-")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help=CLOCK_HELP)
-    ap.add_argument("--only", type=_sections, default=SECTIONS, metavar="SECTION[,SECTION]",
-                    help=f"only these sections, of {', '.join(SECTIONS)} (default: all; gym: "
-                    "the Gymnasium environment's keys)")
+    ap.add_argument("--only", type=_sections, default=DEFAULT_SECTIONS,
+                    metavar="SECTION[,SECTION]",
+                    help=f"only these sections, of {', '.join(SECTIONS)} (default: all but "
+                    "suite; gym: the Gymnasium environment's keys; suite: the whole test suite "
+                    "once a repeat, ~6 min)")
     a = ap.parse_args()
     global clock
     clock = CLOCKS[a.clock]
@@ -206,10 +210,13 @@ def main() -> int:
         fidelity_section(n, record)
     if "sweep" in a.only:
         sweep_section(n, record, a.clock)
+    if "suite" in a.only:
+        suite_section(n, record)
     return _report(a, out, timing, n)
 
 
-SECTIONS = ("loops", "analytic", "logging", "compare", "gym", "fidelity", "sweep")
+SECTIONS = ("loops", "analytic", "logging", "compare", "gym", "fidelity", "sweep", "suite")
+DEFAULT_SECTIONS = SECTIONS[:-1]
 
 
 def _sections(text: str) -> tuple[str, ...]:
@@ -307,6 +314,21 @@ def compare_section(n: int, record: Record) -> None:
             for _ in range(min(n, 2))
         ])
 
+
+
+def suite_section(n: int, record: Record) -> None:
+    """The test suite as ``make test`` runs it (``pytest -q``, every test) in a fresh process,
+    once a repeat: its CPU (user + system, pytest and every process it waited for) and wall."""
+    root = Path(__file__).resolve().parent.parent
+    cpu, wall = [], []
+    for _ in range(n):
+        c0, t0 = cpu_seconds(), time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"],
+                       check=True, capture_output=True, cwd=root)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(cpu_seconds() - c0)
+    record("suite_cpu_s", cpu)
+    record("suite_wall_s", wall)
 
 
 def fidelity_section(n: int, record: Record) -> None:
@@ -449,6 +471,7 @@ TARGETS: dict[str, tuple[str, float]] = {
     "sweep_vs_raw": (">=", 0.7),
     "sweep_speedup": (">=", 1.7),
     "sweep_threads_speedup": (">=", 1.8),
+    "suite_cpu_s": ("<=", 240.0),
 }
 """Each targeted key's target (the module docstring says what each measures): the median of
 its repeats against it."""
