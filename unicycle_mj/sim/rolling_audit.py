@@ -60,6 +60,14 @@ def random_states(n: int, seed: int = 0, max_tilt: float = 0.5) -> tuple[State, 
     return x, rng.uniform(-50.0, 50.0, n)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors: np.cross's products and differences, bit for bit, without its
+    axis handling (~50 us a call, four calls per KKT solve of the ideal-rolling model)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -78,12 +86,13 @@ def rolling_qacc(
     rot = rotation_from_quat(data.qpos[3:7])
     y2 = rot[:, 1]
     x2 = np.array([y2[1], -y2[0], 0.0]) / np.hypot(y2[0], y2[1])
-    r_gp = -radius * np.cross(x2, y2)
+    z2 = _cross(x2, y2)
+    r_gp = -radius * z2
     omega = rot @ data.qvel[3:6]
     # F2 turns with Omega = omega minus the spin phi_dot about the axle y2; phi_dot = w2 - w3 tan
     w2 = data.qvel[4]
     z0_in_f2 = np.array([0.0, y2[2], np.hypot(y2[0], y2[1])])  # (0, sin tilt, cos tilt)
-    w3 = float(np.cross(x2, y2) @ omega)
+    w3 = float(z2 @ omega)
     phi_dot = w2 - w3 * z0_in_f2[1] / z0_in_f2[2]
     big_omega = omega - phi_dot * y2
     jac = np.zeros((3, model.nv))
@@ -93,7 +102,7 @@ def rolling_qacc(
     kkt[: model.nv, : model.nv] = mass
     kkt[: model.nv, model.nv :] = jac.T
     kkt[model.nv :, : model.nv] = jac
-    rhs = np.concatenate([data.qfrc_smooth, -np.cross(omega, np.cross(big_omega, r_gp))])
+    rhs = np.concatenate([data.qfrc_smooth, -_cross(omega, _cross(big_omega, r_gp))])
     sol = np.linalg.solve(kkt, rhs)
     return sol[: model.nv], -sol[model.nv :]
 
