@@ -104,27 +104,51 @@ def critical_square(eigenvalues: np.ndarray) -> float:
     return -float(osc.min() ** 2) if osc.size else float("nan")
 
 
-def _tilt_basis(sq: float, omega: float | None, t: np.ndarray) -> np.ndarray:
+def _pair_columns(sq: float, t: np.ndarray) -> list[np.ndarray]:
     """Columns C(t), S(t) of the pair with lambda^2 = sq (cosh/sinh, 1/t, or cos/sin, continuous
-    in sq), then cos, sin of the oscillation omega [rad/s] if given."""
+    in sq)."""
     if sq > 0:
         a = math.sqrt(sq)
-        cols = [np.cosh(a * t), np.sinh(a * t) / a]
-    elif sq < 0:
+        return [np.cosh(a * t), np.sinh(a * t) / a]
+    if sq < 0:
         a = math.sqrt(-sq)
-        cols = [np.cos(a * t), np.sin(a * t) / a]
-    else:
-        cols = [np.ones_like(t), t]
-    if omega is not None:
-        cols += [np.cos(omega * t), np.sin(omega * t)]
-    return np.column_stack(cols)
+        return [np.cos(a * t), np.sin(a * t) / a]
+    return [np.ones_like(t), t]
 
 
-def _tilt_residual(sq: float, omega: float | None, t: np.ndarray, y: np.ndarray) -> float:
-    basis = _tilt_basis(sq, omega, t)
+def _oscillation_columns(omega: float | None, t: np.ndarray) -> list[np.ndarray]:
+    """Columns cos, sin of the oscillation omega [rad/s], none without it."""
+    return [] if omega is None else [np.cos(omega * t), np.sin(omega * t)]
+
+
+def _tilt_basis(sq: float, omega: float | None, t: np.ndarray) -> np.ndarray:
+    """Columns C(t), S(t) of the pair with lambda^2 = sq, then cos, sin of the oscillation
+    omega [rad/s] if given."""
+    return np.column_stack(_pair_columns(sq, t) + _oscillation_columns(omega, t))
+
+
+def _basis_residual(basis: np.ndarray, y: np.ndarray) -> float:
     coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
     r = y - basis @ coef
     return float(r @ r)
+
+
+def _tilt_residual(sq: float, omega: float | None, t: np.ndarray, y: np.ndarray) -> float:
+    return _basis_residual(_tilt_basis(sq, omega, t), y)
+
+
+def _grid_start(
+    sq_grid: np.ndarray, om_grid: np.ndarray | list[None], t: np.ndarray, y: np.ndarray
+) -> tuple[float, float, float | None]:
+    """(residual, lambda^2, omega) of the least residual on the grid: `_tilt_residual` at each
+    pair, each column computed once (the search's cost was recomputing them: 81 x 77 pairs)."""
+    pairs = [_pair_columns(a, t) for a in sq_grid]
+    oscillations = [_oscillation_columns(w, t) for w in om_grid]
+    return min(
+        (_basis_residual(np.column_stack(p + o), y), a, w)
+        for a, p in zip(sq_grid, pairs, strict=True)
+        for w, o in zip(om_grid, oscillations, strict=True)
+    )
 
 
 def fit_tilt_signal(run: Trajectory, oscillation: bool = True) -> tuple[float, float | None]:
@@ -144,7 +168,7 @@ def fit_tilt_signal(run: Trajectory, oscillation: bool = True) -> tuple[float, f
     sq_grid = np.linspace(-40.0, 40.0, 81)
     if oscillation:
         om_grid = np.linspace(OMEGA_RANGE[0], 40.0, 77)
-        _, sq0, om0 = min((_tilt_residual(a, w, t, y), a, w) for a in sq_grid for w in om_grid)
+        _, sq0, om0 = _grid_start(sq_grid, om_grid, t, y)
         res = minimize(
             lambda z: _tilt_residual(z[0], z[1], t, y),
             [sq0, om0],
@@ -156,7 +180,7 @@ def fit_tilt_signal(run: Trajectory, oscillation: bool = True) -> tuple[float, f
         if sq < 0 and om * om < -sq:  # the slower oscillation is the critical pair
             sq, om = -om * om, math.sqrt(-sq)
         return sq, om
-    _, sq0 = min((_tilt_residual(a, None, t, y), a) for a in sq_grid)
+    _, sq0, _ = _grid_start(sq_grid, [None], t, y)
     res = minimize(
         lambda z: _tilt_residual(z[0], None, t, y),
         [sq0],

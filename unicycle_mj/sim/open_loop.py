@@ -120,7 +120,8 @@ def _check(x: State, d: mujoco.MjData, t: float, tilt_limit: float | None) -> St
     state = x._asdict()
     if not all(math.isfinite(v) for v in x):
         return Status("diverged", t, f"non-finite MuJoCo state at t = {t:.4f} s", state)
-    warned = {WARNING_NAMES[i]: int(w.number) for i, w in enumerate(d.warning) if w.number > 0}
+    # the counts as one array: iterating d.warning wraps each of its stats (~0.2 ms a sample)
+    warned = {WARNING_NAMES[i]: n for i, n in enumerate(d.warning.number.tolist()) if n > 0}
     if warned:
         return Status("diverged", t, f"MuJoCo warning at t = {t:.4f} s: {warned}", state)
     if tilt_limit is not None and abs(x.tilt) > tilt_limit:
