@@ -7,7 +7,9 @@ pip installs it with ``--target`` into a temporary directory (setuptools' build 
 network). For importlib.metadata the package is then a ``*.dist-info`` folder in a directory
 on sys.path: subprocesses get that directory on PYTHONPATH; in process it is put on sys.path
 and ``importlib.invalidate_caches()`` drops metadata's cached directory listings, and the
-registries, which load once, are reloaded (and restored afterwards)."""
+registries, which load once, are reloaded (and restored afterwards). The commands run in
+process on those registries; one runs in a fresh interpreter, which finds the package on
+PYTHONPATH alone."""
 
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers import cli
+from helpers import cli, in_process
 
 ROOT = Path(__file__).resolve().parents[1]
 PLUGIN = ROOT / "examples" / "plugin"
@@ -125,13 +127,10 @@ def one_run(r: subprocess.CompletedProcess) -> dict:
     return run
 
 
-def test_compare_from_flags_within_the_declared_tolerances(env, site):
-    sys.path.insert(0, str(site))
-    try:
-        from unicycle_slalom.simulator import TOLERANCES
-    finally:
-        sys.path.remove(str(site))
-    run = one_run(cli("compare", *FLY, env=env))
+def test_compare_from_flags_within_the_declared_tolerances(registries):
+    from unicycle_slalom.simulator import TOLERANCES
+
+    run = one_run(in_process("compare", *FLY))
     assert run["scenario"]["path"] == {"type": "slalom", "amplitude": 0.2, "period": 8.0,
                                        "count": 2}
     assert run["controller"]["type"] == "smooth-limit" and run["controller"]["limit"] == 20.0
@@ -143,10 +142,10 @@ def test_compare_from_flags_within_the_declared_tolerances(env, site):
     assert dev["lateral_error"]["max_abs"] > 0.0
 
 
-def test_set_reaches_each_extension(env):
-    base = one_run(cli("compare", *FLY, env=env))
-    run = one_run(cli("compare", *FLY, "--set", "path.amplitude=0.3", "--set",
-                      "controller.limit=0.5", "--set", "analytic-rk4.step=0.002", env=env))
+def test_set_reaches_each_extension(registries):
+    base = one_run(in_process("compare", *FLY))
+    run = one_run(in_process("compare", *FLY, "--set", "path.amplitude=0.3", "--set",
+                             "controller.limit=0.5", "--set", "analytic-rk4.step=0.002"))
     assert run["scenario"]["path"]["amplitude"] == 0.3
     assert run["controller"]["limit"] == 0.5
     assert run["settings"]["analytic-rk4"] == {"step": 0.002}
@@ -157,17 +156,17 @@ def test_set_reaches_each_extension(env):
             > base["deviation"]["analytic-rk4"]["lateral_error"]["max_abs"])
 
 
-def test_a_toml_file_and_a_sweep_over_plugin_keys(env, tmp_path):
+def test_a_toml_file_and_a_sweep_over_plugin_keys(registries, tmp_path):
     f = tmp_path / "slalom.toml"
     text = (PLUGIN / "slalom.toml").read_text().replace("duration = 6.0", "duration = 1.0")
     f.write_text(text)
-    run = one_run(cli("compare", "--scenario", str(f), "--out", "", "--json", "-", env=env))
+    run = one_run(in_process("compare", "--scenario", str(f), "--out", "", "--json", "-"))
     assert run["scenario"]["path"] == {"type": "slalom", "amplitude": 0.3, "period": 8.0,
                                        "count": 2}
     assert run["controller"]["limit"] == 2.0 and run["settings"]["analytic-rk4"]["step"] == 0.002
-    r = cli("sweep", "--scenario", str(f), "--vary", "path.amplitude=0.1,0.3", "--vary",
-            "analytic-rk4.step=0.001,0.002", "--jobs", "1", "--quiet", "--out", "",
-            "--json", "-", env=env)
+    r = in_process("sweep", "--scenario", str(f), "--vary", "path.amplitude=0.1,0.3", "--vary",
+                   "analytic-rk4.step=0.001,0.002", "--jobs", "1", "--quiet", "--out", "",
+                   "--json", "-")
     assert r.returncode == 0, r.stderr[-2000:]
     points = {(p["point"]["path.amplitude"], p["point"]["analytic-rk4.step"]):
               p["deviation"]["analytic-rk4"]["lateral_error"]["max_abs"]
@@ -180,6 +179,7 @@ def test_a_toml_file_and_a_sweep_over_plugin_keys(env, tmp_path):
 
 
 def test_the_study_runs_from_the_cli(env):
+    """In a fresh interpreter: the package found from PYTHONPATH alone."""
     r = cli("slalom", "--quick", "--json", "-", env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     rows = json.loads(r.stdout)["rows"]
@@ -190,7 +190,7 @@ def test_the_study_runs_from_the_cli(env):
     assert by[(2.0, "analytic")] > by[(1.0, "analytic")] > 0.0
 
 
-def test_the_plugin_is_logged_and_exported_like_a_builtin(env, tmp_path):
+def test_the_plugin_is_logged_and_exported_like_a_builtin(registries, tmp_path):
     """`--out` logs the plugin simulator's run beside the reference and `--export` writes its
     samples: read back from both files, its lateral error is the one the JSON reports."""
     import numpy as np
@@ -201,7 +201,7 @@ def test_the_plugin_is_logged_and_exported_like_a_builtin(env, tmp_path):
     rrd, folder = tmp_path / "plugin.rrd", tmp_path / "export"
     folder.mkdir()
     fly = [a for a in FLY if a not in ("--out", "")]
-    run = one_run(cli("compare", *fly, "--out", str(rrd), "--export", str(folder), env=env))
+    run = one_run(in_process("compare", *fly, "--out", str(rrd), "--export", str(folder)))
     reported = run["deviation"]["analytic-rk4"]["lateral_error"]["max_abs"]
     (table,) = folder.iterdir()
     runs = read_run(table)
