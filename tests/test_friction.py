@@ -6,8 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -16,6 +14,7 @@ from analytic.errors import InvalidInputError
 from analytic.presets import PRESETS, preset
 from analytic.scenario import ControlMode
 from analytic.trajectory import Status, Trajectory
+from helpers import in_process
 from unicycle_mj.deviation import REACTION_SETTLE, REACTION_SIGNALS
 from unicycle_mj.report import dumps
 from unicycle_mj.scenario_file import build, override, preset_spec, read_spec
@@ -37,9 +36,6 @@ from unicycle_mj.studies.sweep import grid
 from unicycle_mj.targets import MEASURED_REACTION, REACTION_TARGETS, REACTION_TOLERANCES
 from unicycle_mj.view.readback import read_rrd
 from unicycle_mj.view.sinks import file_recording
-
-CLI = [sys.executable, "-m", "unicycle_mj.cli"]
-
 
 MODES = {"continuous": ControlMode(), "held": ControlMode("held", 1e-3)}
 
@@ -238,10 +234,6 @@ def test_steady_circles_in_the_study_quick():
 
 
 # ----------------------------------------------------------------------------- --friction
-def cli(*argv: str, cwd=None):
-    return subprocess.run([*CLI, *argv], capture_output=True, text=True, timeout=300, cwd=cwd)
-
-
 @pytest.mark.parametrize("value", ["0", "-0.5", "nan", "inf"])
 @pytest.mark.parametrize(
     "command",
@@ -268,10 +260,10 @@ def test_bad_friction_in_a_scenario_file_and_a_sweep(tmp_path):
 
     f = tmp_path / "s.toml"
     f.write_text(to_toml({**preset_spec("paper-slow"), "mujoco": {"friction": 0.0}}))
-    r = cli("simulate", "--model", "mujoco", "--scenario", str(f), cwd=tmp_path)
+    r = in_process("simulate", "--model", "mujoco", "--scenario", str(f), cwd=tmp_path)
     assert r.returncode == 2 and "mujoco: friction = 0.0 is invalid" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
-    r = cli("simulate", "--preset", "paper-slow", "--friction", "0.5")
+    r = in_process("simulate", "--preset", "paper-slow", "--friction", "0.5")
     assert r.returncode == 2 and "--friction 0.5 is a mujoco setting" in r.stderr
     from analytic.errors import InvalidInputError
 
@@ -284,7 +276,7 @@ def test_friction_reaches_mujoco_from_flag_file_and_sweep(tmp_path):
 
     # below paper-fast's onset (0.18) MuJoCo slips and loses the maneuver (the point mass
     # thrown to the end of the axle on its way to the fall); the default (1) rolls
-    r = cli("simulate", "--model", "mujoco", "--preset", "paper-fast", "--friction", "0.15",
+    r = in_process("simulate", "--model", "mujoco", "--preset", "paper-fast", "--friction", "0.15",
             "--json", "-")
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads(r.stdout)
