@@ -94,3 +94,45 @@ def preset_runs() -> dict[tuple[str, str], Any]:
         for name in PRESETS
         for mode, args in PRESET_MODES.items()
     }
+
+
+# -- session fixtures of test_extending.py and test_plugins.py ---------------------------------
+
+
+@pytest.fixture(scope="session")
+def plugin_registries() -> Callable[..., Any]:
+    """``with plugin_registries(site, package) as regs``: the four registries reloaded with the
+    folder ``site`` (a plugin distribution's module and ``*.dist-info``) on sys.path, as a
+    process started with it on PYTHONPATH loads them, by kind (path, controller, simulator,
+    study); on exit restored as they were and ``package``'s modules dropped (the rest of the
+    session sees no plugin). ``importlib.invalidate_caches()`` drops metadata's cached
+    directory listings."""
+    import importlib
+    import sys
+    from collections.abc import Iterator
+    from contextlib import contextmanager
+
+    from unicycle_mj.registry import CONTROLLERS, PATHS
+    from unicycle_mj.simulators import SIMULATORS
+    from unicycle_mj.studies import STUDIES
+
+    regs = (PATHS, CONTROLLERS, SIMULATORS, STUDIES)
+
+    @contextmanager
+    def loaded(site: Path, package: str) -> Iterator[dict[str, Any]]:
+        saved = [(r._entries, dict(r._unavailable), list(r.problems)) for r in regs]
+        sys.path.insert(0, str(site))
+        importlib.invalidate_caches()
+        for r in regs:
+            r._entries = None
+        try:
+            yield dict(zip(("path", "controller", "simulator", "study"), regs, strict=True))
+        finally:
+            sys.path.remove(str(site))
+            importlib.invalidate_caches()
+            for r, (entries, unavailable, problems) in zip(regs, saved, strict=True):
+                r._entries, r._unavailable, r.problems = entries, unavailable, problems
+            for name in [m for m in sys.modules if m.split(".")[0] == package]:
+                del sys.modules[name]
+
+    return loaded

@@ -13,7 +13,6 @@ PYTHONPATH alone."""
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import shutil
@@ -56,26 +55,11 @@ def env(site) -> dict[str, str]:
 
 
 @pytest.fixture(scope="module")
-def registries(site):
+def registries(site, plugin_registries):
     """The four registries reloaded with the package on sys.path, then restored as they were
     (the rest of the session sees no plugin)."""
-    from unicycle_mj.registry import CONTROLLERS, PATHS
-    from unicycle_mj.simulators import SIMULATORS
-    from unicycle_mj.studies import STUDIES
-
-    regs = (PATHS, CONTROLLERS, SIMULATORS, STUDIES)
-    saved = [(r._entries, dict(r._unavailable), list(r.problems)) for r in regs]
-    sys.path.insert(0, str(site))
-    importlib.invalidate_caches()
-    for r in regs:
-        r._entries = None
-    yield dict(zip(("path", "controller", "simulator", "study"), regs, strict=True))
-    sys.path.remove(str(site))
-    importlib.invalidate_caches()
-    for r, (entries, unavailable, problems) in zip(regs, saved, strict=True):
-        r._entries, r._unavailable, r.problems = entries, unavailable, problems
-    for name in [m for m in sys.modules if m.split(".")[0] == "unicycle_slalom"]:
-        del sys.modules[name]
+    with plugin_registries(site, "unicycle_slalom") as regs:
+        yield regs
 
 
 ENTRIES = {"path": "slalom", "controller": "smooth-limit", "simulator": "analytic-rk4",

@@ -9,12 +9,13 @@ from __future__ import annotations
 import json
 import os
 import textwrap
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
 from analytic.errors import InvalidInputError
-from helpers import cli, one_line_error, refused
+from helpers import cli, in_process, one_line_error, refused
 from unicycle_mj.registry import (
     CONTROLLERS,
     PATHS,
@@ -110,13 +111,27 @@ def distribution(root: Path, name: str, entry_points: str) -> None:
 
 
 @pytest.fixture(scope="module")
-def plugin_env(tmp_path_factory) -> dict[str, str]:
+def plugin_site(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("site")
     (root / "fakeplug.py").write_text(PLUGIN)
     distribution(root, "fakeplug", ENTRY_POINTS)
+    return root
+
+
+@pytest.fixture(scope="module")
+def plugin_env(plugin_site) -> dict[str, str]:
+    """A subprocess's environment with the plugin on PYTHONPATH (a fresh interpreter finds it)."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(root), *filter(None, [env.get("PYTHONPATH")])])
+    env["PYTHONPATH"] = os.pathsep.join([str(plugin_site), *filter(None, [env.get("PYTHONPATH")])])
     return env
+
+
+@pytest.fixture
+def plugin_loaded(plugin_site, plugin_registries) -> Iterator[None]:
+    """The registries of this process reloaded with the plugin (restored after the test): the
+    commands that fly it run in process."""
+    with plugin_registries(plugin_site, "fakeplug"):
+        yield
 
 
 FLY = ["--speed", "1", "--path", "tilted_line", "--controller", "scaled", "--models",
@@ -131,10 +146,9 @@ def test_a_plugin_shows_in_the_choices(plugin_env):
     assert r.stderr == ""
 
 
-def test_a_plugin_flies_from_flags_and_set(plugin_env):
-    r = cli("compare", *FLY, "--set", "path.angle=0.02", "--set", "controller.scale=1.25",
-            "--set", "shifted.shift=0.002", "--set", "shifted.repeats=2", "--json", "-",
-            env=plugin_env)
+def test_a_plugin_flies_from_flags_and_set(plugin_loaded):
+    r = in_process("compare", *FLY, "--set", "path.angle=0.02", "--set", "controller.scale=1.25",
+                   "--set", "shifted.shift=0.002", "--set", "shifted.repeats=2", "--json", "-")
     assert r.returncode == 0, r.stderr
     (run,) = json.loads(r.stdout)["runs"]
     assert run["scenario"]["path"] == {"type": "tilted_line", "angle": 0.02}
@@ -143,7 +157,7 @@ def test_a_plugin_flies_from_flags_and_set(plugin_env):
     assert dev == pytest.approx(0.004, rel=1e-9)  # shift x repeats, both from --set
 
 
-def test_a_plugin_flies_from_toml_and_is_swept(plugin_env, tmp_path):
+def test_a_plugin_flies_from_toml_and_is_swept(plugin_loaded, tmp_path):
     f = tmp_path / "plugin.toml"
     f.write_text(textwrap.dedent("""
         speed = 1.0
@@ -158,20 +172,20 @@ def test_a_plugin_flies_from_toml_and_is_swept(plugin_env, tmp_path):
         [shifted]
         shift = 0.001
     """))
-    r = cli("compare", "--scenario", str(f), "--out", "", "--json", "-", env=plugin_env)
+    r = in_process("compare", "--scenario", str(f), "--out", "", "--json", "-")
     assert r.returncode == 0, r.stderr
     (run,) = json.loads(r.stdout)["runs"]
     assert run["controller"]["scale"] == 0.9
     assert run["deviation"]["shifted"]["lateral_error"]["max_abs"] == pytest.approx(1e-3)
-    r = cli("sweep", "--scenario", str(f), "--vary", "controller.scale=0.8,1.2",
-            "--vary", "shifted.repeats=1,3", "--jobs", "1", "--quiet", "--out", "",
-            "--json", "-", env=plugin_env)
+    r = in_process("sweep", "--scenario", str(f), "--vary", "controller.scale=0.8,1.2",
+                   "--vary", "shifted.repeats=1,3", "--jobs", "1", "--quiet", "--out", "",
+                   "--json", "-")
     assert r.returncode == 0, r.stderr
     runs = json.loads(r.stdout)["runs"]
     got = sorted((p["point"]["controller.scale"], p["point"]["shifted.repeats"],
                   round(p["deviation"]["shifted"]["lateral_error"]["max_abs"], 9)) for p in runs)
     assert got == [(0.8, 1, 0.001), (0.8, 3, 0.003), (1.2, 1, 0.001), (1.2, 3, 0.003)]
-    bad = cli("compare", "--scenario", str(f), "--set", "controller.gain=2", env=plugin_env)
+    bad = in_process("compare", "--scenario", str(f), "--set", "controller.gain=2")
     one_line_error(bad, "controller.gain", "unknown key", "scale")
 
 
