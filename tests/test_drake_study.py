@@ -17,7 +17,18 @@ def test_registered_with_quick():
 
 
 @pytest.mark.needs("drake")
-def test_quick_cli_json(capsys):
+def test_quick_cli_json(capsys, monkeypatch, quick_study):
+    """The command's JSON of the quick study; the study's rows are the session's quick run
+    (`quick_study`, which the contract and test_drake check), the command calling for that run."""
+    from unicycle_mj.drake import fidelity
+
+    session = quick_study("drake-fidelity").study
+
+    def the_session_s(quick: bool = False, progress: object = None) -> object:
+        assert quick is True  # what --quick asks for, as check_study ran it
+        return session
+
+    monkeypatch.setattr(fidelity, "fidelity_study", the_session_s)
     assert main(["drake-fidelity", "--quick", "--quiet", "--json", "-"]) == 0
     rep = json.loads(capsys.readouterr().out)
     assert rep["study"] == "drake-fidelity" and rep["quick"] is True
