@@ -28,8 +28,10 @@ from unicycle_mj.view.sinks import file_recording
 
 
 @pytest.fixture(scope="module")
-def slow() -> ConvergenceResult:
-    return convergence_study(presets=("paper-slow",), quick=True)
+def slow(quick_study) -> ConvergenceResult:
+    """The quick study (both presets; paper-slow's part is the run of presets=("paper-slow",)
+    value for value): the session's, which the contract test checks."""
+    return quick_study("convergence")
 
 
 @pytest.fixture(scope="module")
