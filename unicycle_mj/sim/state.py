@@ -38,19 +38,26 @@ class RollingResiduals(NamedTuple):
     height_error: np.ndarray
 
 
+def _stack_last(parts: list[Any]) -> np.ndarray:
+    """np.stack(parts, axis=-1) of equal-shape parts, the same floats in a C-contiguous array:
+    on scalars (each rate evaluation of the ideal-rolling model) without np.stack's per-part
+    bookkeeping (~5 us a call)."""
+    a = np.array(parts, dtype=float)
+    return a if a.ndim == 1 else np.ascontiguousarray(np.moveaxis(a, 0, -1))
+
+
 def quat_from_euler(psi: Any, tilt: Any, phi: Any) -> np.ndarray:
     """Unit quaternion (w, x, y, z) of Rz(psi) Rx(tilt) Ry(phi), shape (..., 4)."""
     cz, sz = np.cos(np.multiply(psi, 0.5)), np.sin(np.multiply(psi, 0.5))
     cx, sx = np.cos(np.multiply(tilt, 0.5)), np.sin(np.multiply(tilt, 0.5))
     cy, sy = np.cos(np.multiply(phi, 0.5)), np.sin(np.multiply(phi, 0.5))
-    return np.stack(
+    return _stack_last(
         [
             cz * cx * cy - sz * sx * sy,
             cz * sx * cy - sz * cx * sy,
             cz * cx * sy + sz * sx * cy,
             sz * cx * cy + cz * sx * sy,
-        ],
-        axis=-1,
+        ]
     )
 
 
@@ -67,7 +74,8 @@ def rotation_from_quat(quat: Any) -> np.ndarray:
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
     ]
-    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+    a = np.array(rows, dtype=float)  # (3, 3, ...): np.stack's floats, without its bookkeeping
+    return a if a.ndim == 2 else np.ascontiguousarray(np.moveaxis(a, (0, 1), (-2, -1)))
 
 
 def euler_from_rotation(rot: np.ndarray) -> tuple[Any, Any, Any]:
@@ -93,9 +101,9 @@ def _axle_frame(psi: Any, tilt: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray
     """Earth-frame unit vectors x2, y2, z2 of F2 = Rz(psi) Rx(tilt), each shape (..., 3)."""
     sp, cp, st, ct = np.sin(psi), np.cos(psi), np.sin(tilt), np.cos(tilt)
     zero = np.zeros_like(sp * ct)
-    x2 = np.stack([cp + zero, sp + zero, zero], axis=-1)
-    y2 = np.stack([-sp * ct, cp * ct, st + zero], axis=-1)
-    z2 = np.stack([sp * st, -cp * st, ct + zero], axis=-1)
+    x2 = _stack_last([cp + zero, sp + zero, zero])
+    y2 = _stack_last([-sp * ct, cp * ct, st + zero])
+    z2 = _stack_last([sp * st, -cp * st, ct + zero])
     return x2, y2, z2
 
 
