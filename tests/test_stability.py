@@ -59,6 +59,9 @@ def test_mujoco_column(report):
     # the identification runs stop at the end of the linear range, or run their full length
     assert {r["status"] for r in runs} <= {"ok", "stopped"}
     assert "stopped" in {r["status"] for r in runs}
+    # 1.15 m/s is one of FREE_SPEEDS: identified once, the same run in both lists
+    assert mj.critical.runs[FREE_SPEEDS.index(1.15)] is mj.identifications[2]
+    assert [r.speed for r in mj.critical.runs] == list(FREE_SPEEDS)
 
 
 def test_format_and_log(report, tmp_path):

@@ -19,7 +19,7 @@ stability studies.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -370,11 +370,16 @@ def critical_speed_runs(
     locked: bool = False,
     duration: float = IDENT_DURATION,
     runner: Callable[..., Trajectory] = simulate_open_loop,
+    identified: Mapping[float, Identification] | None = None,
 ) -> CriticalSpeedRuns:
     """Identify MuJoCo (or ``runner``'s model, see `identify_straight_rolling`) at ``speeds``
-    [m/s], runs of at most ``duration`` [s], and locate its critical speed [m/s]."""
+    [m/s], runs of at most ``duration`` [s], and locate its critical speed [m/s].
+
+    ``identified``: identifications by speed [m/s] already made with these same arguments
+    (the run and its fits are deterministic), taken instead of being made again."""
+    known = identified or {}
     rows = [
-        identify_straight_rolling(
+        known.get(float(v)) or identify_straight_rolling(
             v, params=params, settings=settings, locked=locked, duration=duration, runner=runner
         )
         for v in speeds

@@ -166,7 +166,9 @@ def stability_report(
             stage(f"MuJoCo identification at {v:g} m/s")
             rows.append(identify_straight_rolling(v, params=params, settings=settings))
         stage(f"MuJoCo critical-speed runs at {len(FREE_SPEEDS)} speeds")
-        crit = critical_speed_runs(FREE_SPEEDS, params=params, settings=settings)
+        # the speeds identified above are not run again (by default 4 of the 18)
+        crit = critical_speed_runs(FREE_SPEEDS, params=params, settings=settings,
+                                   identified={r.speed: r for r in rows})
         points = MujocoPoints(m_speeds, rows, crit)
     return StabilityResult(
         critical_speed=critical_speed_from_eigenvalues(params),
