@@ -101,8 +101,9 @@ def test_a_stop_signal_is_one_line_and_128_plus_its_number(tmp_path, sig):
     )
     time.sleep(4.0)  # into the runs (the import takes about 1 s)
     proc.send_signal(sig)
-    err = proc.stderr.read()
-    assert proc.wait(timeout=60) == 128 + sig, err
+    # at once, not when the model runs under way end (~20 s more of a 1000 s run)
+    err = proc.communicate(timeout=15)[1]
+    assert proc.returncode == 128 + sig, err
     assert err.strip().splitlines() == [f"unicycle-mj compare: stopped by {sig.name}"]
 
 

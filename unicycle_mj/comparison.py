@@ -164,9 +164,20 @@ def run_models(
         return SIMULATORS[name].simulate(scenario, copy.deepcopy(ctrl), used[name])
 
     if threads and len(names) > 1 and watch is None:
-        with ThreadPoolExecutor(len(names), thread_name_prefix="unicycle-model") as ex:
+        ex = ThreadPoolExecutor(len(names), thread_name_prefix="unicycle-model")
+        try:
             futures = {n: ex.submit(fly, n) for n in names}
             runs = {n: f.result() for n, f in futures.items()}
+        except Exception:
+            ex.shutdown()
+            raise
+        except BaseException:
+            # Ctrl-C or SIGTERM (`unicycle_mj.lifetime.Stopped`): unwind now, not when the
+            # runs still under way end (a long run's remaining seconds); the command's exit
+            # ends their threads
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
+        ex.shutdown()
     else:
         runs = {}
         for n in names:
