@@ -92,6 +92,28 @@ def test_a_pool_left_by_an_exception_ends_its_workers_at_once():
     assert pids and gone_within(pids, 10)
 
 
+def caught(pid: int) -> set[int]:
+    """The signals process ``pid`` has handlers for (SigCgt of /proc/PID/status)."""
+    with open(f"/proc/{pid}/status") as f:
+        mask = int(next(ln for ln in f if ln.startswith("SigCgt:")).split()[1], 16)
+    return {s for s in range(1, 65) if mask >> (s - 1) & 1}
+
+
+def in_the_model_runs(pid: int, limit: float = 4.0) -> None:
+    """Until the command's stop handlers are set and two more threads run (compare's model
+    threads: then it is in the runs), then 0.3 s more; or ``limit`` s at most (the import takes
+    about 1 s), instead of sleeping that long every time."""
+    end, base = time.monotonic() + limit, None
+    while time.monotonic() < end:
+        threads = len(os.listdir(f"/proc/{pid}/task"))
+        if base is None and {signal.SIGTERM, signal.SIGHUP} <= caught(pid):
+            base = threads
+        if base is not None and threads >= base + 2:
+            time.sleep(0.3)
+            return
+        time.sleep(0.02)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
 def test_a_stop_signal_is_one_line_and_128_plus_its_number(tmp_path, sig):
     proc = subprocess.Popen(
@@ -99,7 +121,7 @@ def test_a_stop_signal_is_one_line_and_128_plus_its_number(tmp_path, sig):
         cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )
-    time.sleep(4.0)  # into the runs (the import takes about 1 s)
+    in_the_model_runs(proc.pid)
     proc.send_signal(sig)
     # at once, not when the model runs under way end (~20 s more of a 1000 s run)
     err = proc.communicate(timeout=15)[1]
