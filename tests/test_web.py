@@ -18,6 +18,7 @@ import psutil
 import pytest
 
 from browser import Browser, line_pixels, plots_drawn, wait_for_plots
+from helpers import in_process
 from unicycle_mj.view.sinks import RerunError
 from unicycle_mj.view.web import WebAddress, check_web_address
 
@@ -136,13 +137,9 @@ def test_busy_port_fails_before_the_run(flag, tmp_path):
         s.listen()
         busy = s.getsockname()[1]
         other = "--web-grpc-port" if flag == "--web-port" else "--web-port"
-        r = subprocess.run(
-            [*CLI, "compare", *SHORT, "--out", str(rrd), "--web", flag, str(busy)]
-            + [other, str(free_port())],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        # an error path: in this process (the check before any run needs no process of its own)
+        r = in_process("compare", *SHORT, "--out", str(rrd), "--web", flag, str(busy),
+                       other, str(free_port()))
     one_line_error(r, f"port {busy}", "in use", f"{flag} P")
     assert not rrd.exists()  # checked before the run
 
@@ -158,9 +155,7 @@ def test_busy_port_fails_before_the_run(flag, tmp_path):
     ],
 )
 def test_bad_web_options_fail_in_one_line(args, words):
-    r = subprocess.run(
-        [*CLI, "compare", *SHORT, "--web", *args], capture_output=True, text=True, timeout=120
-    )
+    r = in_process("compare", *SHORT, "--web", *args)
     one_line_error(r, *words)
 
 
