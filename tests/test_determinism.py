@@ -19,6 +19,7 @@ from analytic.state import State
 from helpers import (
     SHARP,
     cli,
+    in_process,
     strict_json,
 )
 from unicycle_mj.cli import split_timing
@@ -30,9 +31,9 @@ from unicycle_mj.view.readback import read_rrd
 # 5. determinism
 def test_simulate_mujoco_json_is_bit_identical(tmp_path):
     outs = []
-    for k in range(2):
-        js = tmp_path / f"m{k}.json"
-        r = cli("simulate", "--model", "mujoco", *SHARP, "--json", str(js))
+    for run in (in_process, cli):  # this process, then a fresh one
+        js = tmp_path / f"m{run.__name__}.json"
+        r = run("simulate", "--model", "mujoco", *SHARP, "--json", str(js))
         assert r.returncode == 0, r.stderr
         outs.append(js.read_bytes())
     assert outs[0] == outs[1]
@@ -44,7 +45,8 @@ def test_sweep_json_and_map_are_bit_identical(tmp_path):
     outs, maps = [], []
     for k, jobs in enumerate(("2", "2", "1")):
         js, rrd = tmp_path / f"s{k}.json", tmp_path / f"s{k}.rrd"
-        r = cli(
+        # two fresh processes on 2 workers each, then one worker in this process
+        r = (cli if jobs == "2" else in_process)(
             "sweep",
             "--speeds",
             "1,5",
@@ -102,9 +104,9 @@ def keys_anywhere(obj, where=""):
 )
 def test_study_json_is_bit_identical_apart_from_top_level_timing(argv, tmp_path):
     reps = []
-    for k in range(2):
+    for k, run in enumerate((in_process, cli)):  # this process, then a fresh one
         js = tmp_path / f"r{k}.json"
-        r = cli(*argv, "--json", str(js), cwd=tmp_path)
+        r = run(*argv, "--json", str(js), cwd=tmp_path)
         assert r.returncode == 0, r.stderr
         reps.append(strict_json(js.read_text()))
     timing = [rep.pop("timing") for rep in reps]
@@ -153,10 +155,19 @@ COMMANDS = [
 each and are left to their own tests; the audit is compared with this session's, below)."""
 
 
-def run_seeded(argv: list[str], seed: str, cwd) -> dict:
-    env = {**os.environ, "PYTHONHASHSEED": seed}
-    r = subprocess.run([*SEEDED_CLI, *argv, "--json", "-"], capture_output=True, text=True, env=env,
-                       cwd=cwd, timeout=600)
+def other_seed() -> str:
+    """A hash seed other than this session's: 4242, or 0 (no randomisation) in a session of 4242."""
+    return "0" if os.environ.get("PYTHONHASHSEED") == "4242" else "4242"
+
+
+def run_seeded(argv: list[str], seed: str | None, cwd) -> dict:
+    """The command's JSON in a fresh process of hash seed ``seed``, or (None) in this process."""
+    if seed is None:
+        r = in_process(*argv, "--json", "-", cwd=cwd)
+    else:
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        r = subprocess.run([*SEEDED_CLI, *argv, "--json", "-"], capture_output=True, text=True,
+                           env=env, cwd=cwd, timeout=600)
     assert r.returncode in (0, 1), r.stderr  # 1: a study whose checks did not all pass
     rep = json.loads(r.stdout)
     rep.pop("timing", None)
@@ -165,8 +176,13 @@ def run_seeded(argv: list[str], seed: str, cwd) -> dict:
 
 @pytest.mark.parametrize("argv", COMMANDS, ids=lambda a: a[0])
 def test_json_identical_across_hash_seeds(tmp_path, argv):
-    first = run_seeded(argv, "0", tmp_path)
-    second = run_seeded(argv, "4242", tmp_path)
+    """This session's hash seed (in process) against another's (a fresh process); the sweep's
+    2 workers are forked from a fresh process of each seed (not from the test session)."""
+    if argv[0] == "sweep":
+        first = run_seeded(argv, "0", tmp_path)
+    else:
+        first = run_seeded(argv, None, tmp_path)
+    second = run_seeded(argv, "4242" if argv[0] == "sweep" else other_seed(), tmp_path)
     assert json.dumps(first) == json.dumps(second)
     assert first["provenance"]["command"][:2] == ["unicycle-mj", argv[0]]
 
@@ -174,7 +190,6 @@ def test_json_identical_across_hash_seeds(tmp_path, argv):
 def test_audit_json_identical_across_hash_seeds(tmp_path, audit_result):
     """The audit's CLI in a process of another hash seed against this session's audit (one
     symbolic derivation in a subprocess, not two)."""
-    seed = "0" if os.environ.get("PYTHONHASHSEED") == "4242" else "4242"
-    rep = run_seeded(["audit"], seed, tmp_path)
+    rep = run_seeded(["audit"], other_seed(), tmp_path)
     assert rep.pop("provenance")["command"][:2] == ["unicycle-mj", "audit"]
     assert json.dumps(rep) == json.dumps(json.loads(dumps(split_timing(audit_result.as_dict()))))
