@@ -4,6 +4,7 @@ the package; the sdist carries what its tests read, and they pass from it unpack
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -17,8 +18,12 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(cmd: list[str], cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+def _run(cmd: list[str], cwd: Path, timeout: float = 300,
+         bytecode: bool = False) -> subprocess.CompletedProcess:
+    """``cmd`` without this checkout on the path; with ``bytecode``, free to write .pyc files
+    (which this machine's PYTHONDONTWRITEBYTECODE forbids), as a user's installed commands do."""
+    drop = ("PYTHONPATH", "VIRTUAL_ENV") + (("PYTHONDONTWRITEBYTECODE",) if bytecode else ())
+    env = {k: v for k, v in os.environ.items() if k not in drop}
     res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
     assert res.returncode == 0, f"{' '.join(cmd)} failed:\n{res.stdout}\n{res.stderr}"
     return res
@@ -79,23 +84,26 @@ def test_fresh_venv_runs_outside_the_checkout(wheel, tmp_path):
           str(wheel)], tmp_path, timeout=600)
     away = tmp_path / "elsewhere"
     away.mkdir()
-    version = _run([str(py), "-m", "unicycle_mj", "--version"], away).stdout
+    # the commands below write the bytecode of what they import into the venv, once (nothing
+    # was compiled at install), instead of each compiling numpy, scipy, mujoco, ... again
+    run = functools.partial(_run, bytecode=True)
+    version = run([str(py), "-m", "unicycle_mj", "--version"], away).stdout
     from importlib.metadata import version as installed_version
 
     assert version.strip() == f"unicycle-mj {installed_version('unicycle-mj')}"
-    where = _run([str(py), "-c", "import unicycle_mj.sim.model as m; print(m.DEFAULT_MJCF)"],
-                 away).stdout.strip()
+    where = run([str(py), "-c", "import unicycle_mj.sim.model as m; print(m.DEFAULT_MJCF)"],
+                away).stdout.strip()
     assert where.startswith(str(venv)) and where.endswith("unicycle_mj/models/unicycle.xml")
-    res = _run([str(venv / "bin" / "unicycle-mj"), "simulate", "--model", "mujoco",
-                "--preset", "paper-slow", "--duration", "0.2", "--json", "-"], away)
+    res = run([str(venv / "bin" / "unicycle-mj"), "simulate", "--model", "mujoco",
+               "--preset", "paper-slow", "--duration", "0.2", "--json", "-"], away)
     rep = json.loads(res.stdout)
     assert rep["status"] == "ok"
     # the shipped scenarios, listed and found by name from inside the installed package
-    listed = _run([str(venv / "bin" / "unicycle-mj"), "scenarios"], away).stdout.splitlines()
+    listed = run([str(venv / "bin" / "unicycle-mj"), "scenarios"], away).stdout.splitlines()
     assert sorted(ln.split()[0] for ln in listed) == sorted(
         p.stem for p in (ROOT / "scenarios").glob("*.toml"))
-    res = _run([str(venv / "bin" / "unicycle-mj"), "simulate", "--scenario", "paper-fast",
-                "--duration", "0.2", "--json", "-"], away)
+    res = run([str(venv / "bin" / "unicycle-mj"), "simulate", "--scenario", "paper-fast",
+               "--duration", "0.2", "--json", "-"], away)
     man = json.loads(res.stdout)["provenance"]["maneuvers"][0]
     assert man["name"].startswith("paper-fast") and man["controller"]["design_speed"] == 5.0
     assert sorted(p.name for p in away.iterdir()) == []  # no MUJOCO_LOG.TXT, nothing else
