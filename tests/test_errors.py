@@ -90,8 +90,8 @@ def test_absurd_force_in_a_run_is_flagged(tmp_path):
     # an axle long enough for the point mass to go on until the force is absurd (on the 0.3 m
     # one the run ends at its end first, status slider_limit at 3.39 s); the end of this one,
     # at 6.02 s, comes after the absurd force at 4.6 s, which is the run's failure
-    r = cli("simulate", "--preset", "paper-slow", "--point-mass", "1e8", "--set",
-            "params.axle_half_length=1e6", "--json", "-", cwd=tmp_path)
+    r = in_process("simulate", "--preset", "paper-slow", "--point-mass", "1e8", "--set",
+                   "params.axle_half_length=1e6", "--json", "-", cwd=tmp_path)
     rep = json.loads(r.stdout)
     assert rep["status"] == "diverged" and rep["failure"]["time"] == pytest.approx(4.6)
     assert any("not a physical result" in w for w in rep["warnings"])
@@ -105,8 +105,9 @@ def test_model_file_changing_actuator_and_ground_is_reported(tmp_path):
     xml = xml.replace(ground, f'{ground} pos="0 0 -0.01"')
     assert 'ctrlrange="-1 1"' in xml and 'pos="0 0 -0.01"' in xml  # both edits took
     (tmp_path / "geared.xml").write_text(xml)
-    r = cli("simulate", "--model", "mujoco", "--preset", "paper-slow", "--duration", "4",
-            "--mjcf", "geared.xml", "--json", "-", cwd=tmp_path)
+    # in this process: what is checked is the report (MuJoCo's log would land in cwd here too)
+    r = in_process("simulate", "--model", "mujoco", "--preset", "paper-slow", "--duration", "4",
+                   "--mjcf", "geared.xml", "--json", "-", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
     text = "\n".join(rep["warnings"])
@@ -114,8 +115,8 @@ def test_model_file_changing_actuator_and_ground_is_reported(tmp_path):
     assert "actuator 'u' ctrlrange: -1, 1" in text
     assert "geom 'ground' pos" in text
     assert rep["u_max"] == pytest.approx(2.0)  # the applied force: gear 2 x the clamped 1
-    plain = json.loads(cli("simulate", "--model", "mujoco", "--preset", "paper-slow",
-                           "--duration", "4", "--json", "-", cwd=tmp_path).stdout)
+    plain = json.loads(in_process("simulate", "--model", "mujoco", "--preset", "paper-slow",
+                                  "--duration", "4", "--json", "-", cwd=tmp_path).stdout)
     assert plain["warnings"] == [] and plain["u_max"] > 2.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["geared.xml"]
 
