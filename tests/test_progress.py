@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import io
 import json
-import subprocess
 import sys
 import types
 from dataclasses import dataclass
 
+from helpers import in_process
 from unicycle_mj.cli import main
 from unicycle_mj.progress import Progress
 from unicycle_mj.studies import STUDIES, Study
-
-CLI = [sys.executable, "-m", "unicycle_mj"]
 
 
 def test_lines_when_not_a_terminal():
@@ -35,16 +33,17 @@ def test_lines_when_not_a_terminal():
 
 
 def test_sweep_reports_each_point_on_stderr_only(tmp_path):
-    argv = [*CLI, "sweep", "--speeds", "1,2", "--duration", "0.2", "--jobs", "1", "--out", "",
+    # in this process: its stdout and stderr captured apart, neither a terminal, as a pipe's
+    argv = ["sweep", "--speeds", "1,2", "--duration", "0.2", "--jobs", "1", "--out", "",
             "--json", "-"]
-    r = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    r = in_process(*argv, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["complete"] is True
     lines = r.stderr.splitlines()
     assert "sweep: 2 points on 1 worker(s)" in lines
     assert "sweep: 1/2 points done" in lines and "sweep: 2/2 points done" in lines
-    q = subprocess.run([*argv, "--quiet"], capture_output=True, text=True, cwd=tmp_path,
-                       timeout=300)
+    q = in_process(*argv, "--quiet", cwd=tmp_path)
+    assert q.returncode == 0, q.stderr
     assert not [x for x in q.stderr.splitlines() if x.startswith("sweep:")]
 
 
