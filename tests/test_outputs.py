@@ -78,7 +78,7 @@ def test_existing_outputs_are_overwritten_and_kept_on_rejection(tmp_path):
     r = in_process("compare", *SLOW, "--gravity", "-1", "--out", str(rrd), "--json", str(js))
     one_line_error(r, "gravity = -1.0")
     assert rrd.read_bytes() == b"old" and js.read_text() == "old"
-    r = cli("compare", *SLOW, "--out", str(rrd), "--json", str(js))
+    r = in_process("compare", *SLOW, "--out", str(rrd), "--json", str(js))  # the same writers
     assert r.returncode == 0, r.stderr
     check_recording(rrd)
     assert strict_json(js.read_text())["runs"][0]["scenario"]["name"] == "paper-slow"
