@@ -146,7 +146,9 @@ def run_models(
         watch: a context entered around each model's run, given its name (e.g. a live
             viewer stream, `unicycle_mj.view.live`); it changes nothing in the runs.
         threads: run the models concurrently in threads (see above; not with ``watch``,
-            whose contexts follow one another).
+            whose contexts follow one another). Ctrl-C or a stop signal raises at once; the
+            runs under way cannot be interrupted and end in their threads (the command's
+            exit ends them, an interpreter's waits for them).
 
     Returns:
         A `Comparison` with ``runs``, ``deviations``, ``verdict`` (pass or fail against
