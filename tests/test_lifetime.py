@@ -103,6 +103,9 @@ def in_the_model_runs(pid: int, limit: float = 4.0) -> None:
     """Until the command's stop handlers are set and two more threads run (compare's model
     threads: then it is in the runs), then 0.3 s more; or ``limit`` s at most (the import takes
     about 1 s), instead of sleeping that long every time."""
+    if not os.path.isdir("/proc/self/task"):  # no procfs (not Linux): the fixed wait
+        time.sleep(limit)
+        return
     end, base = time.monotonic() + limit, None
     while time.monotonic() < end:
         threads = len(os.listdir(f"/proc/{pid}/task"))
