@@ -7,19 +7,19 @@ two measurements taken back to back (its range is under ``timing``). The raw rat
 as the mujoco bindings set MuJoCo up, its profiling timers on; the project's runs step with
 them off (`unicycle_mj.sim.simulate.mujoco_timer_off`): untimed_vs_raw is that gain alone, and
 the keys ending in _untimed (or _untimed_physics) are their key's ratio against the raw rate
-without timers too: like for like, the loops' own cost. Targets (on the raw rate, as the keys
-were defined; the untimed keys say how much of that the timers are):
-driver_vs_raw >= 0.85 (the compiled loop, continuous control), python_driver_vs_raw >= 0.7
+without timers too: like for like, the loops' own cost. Targets (`TARGETS`; on the raw rate, as the
+keys were defined; the untimed keys say how much of that the timers are):
+driver_vs_raw (the compiled loop, continuous control), python_driver_vs_raw
 (the Python loop, u held over each step); open_loop_vs_raw, the ceiling of driver_vs_raw: the
 MuJoCo steps of the same closed-loop run replayed open loop (mj_step with the run's recorded
-force set per sample, nstep in C, timers off) over the raw rate; analytic_vs_mujoco <= 0.5
+force set per sample, nstep in C, timers off) over the raw rate; analytic_vs_mujoco
 (the analytic model's default loop, compiled; analytic_python_vs_mujoco is its Python loop),
-logging_vs_sim <= 0.1 (logging_fixed_vs_sim: its part without data: the sinks, the blueprint,
+logging_vs_sim (logging_fixed_vs_sim: its part without data: the sinks, the blueprint,
 the file; the _fast keys: paper-fast alone),
-compare_vs_physics <= 2.5 (``unicycle-mj compare`` end to end in a fresh process over the raw
-mj_step time of the steps it simulates), sweep_vs_raw >= 0.7 (simulated steps per second per
-core in a sweep over the raw step rate), sweep_speedup >= 1.7 on 2 cores
-(worker processes), sweep_threads_speedup >= 1.8 with two free cores (two threads of one
+compare_vs_physics (``unicycle-mj compare`` end to end in a fresh process over the raw
+mj_step time of the steps it simulates), sweep_vs_raw (simulated steps per second per
+core in a sweep over the raw step rate), sweep_speedup on 2 cores
+(worker processes), sweep_threads_speedup with two free cores (two threads of one
 process: the compiled loops step without the GIL, nothing starts or imports).
 gym_<model>_vs_stepper (where the extra ``gym`` is installed): environment steps per second
 (`unicycle_mj.gym`, the paper's law as the agent, one control period of 10 ms a step) over the
@@ -28,6 +28,8 @@ same model's own closed loop stepping the same held run with the law in-process 
 cost is the hand-over to the agent at each control instant. gym_<model>_steps_per_s: the
 environment's rate; gym_vector_vs_single: four analytic environments in a SyncVectorEnv,
 environment steps per second over one environment's.
+suite_cpu_s and suite_wall_s (``--only suite``, not in the default sections): the whole test
+suite as ``make test`` runs it, its CPU [s] (pytest and every process it waited for) and wall [s].
 fidelity_quick_vs_pair is the quick fidelity study (the test suite's version) against one
 paired run of the same preset; the test suite asserts no times, so a study that becomes slow
 shows here.
@@ -36,6 +38,7 @@ shows here.
 from __future__ import annotations
 
 import argparse
+import compileall
 import dataclasses
 import json
 import resource
@@ -177,9 +180,11 @@ def main() -> int:
     ap.add_argument("--json", metavar="FILE|-")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help=CLOCK_HELP)
-    ap.add_argument("--only", type=_sections, default=SECTIONS, metavar="SECTION[,SECTION]",
-                    help=f"only these sections, of {', '.join(SECTIONS)} (default: all; gym: "
-                    "the Gymnasium environment's keys)")
+    ap.add_argument("--only", type=_sections, default=DEFAULT_SECTIONS,
+                    metavar="SECTION[,SECTION]",
+                    help=f"only these sections, of {', '.join(SECTIONS)} (default: all but "
+                    "suite; gym: the Gymnasium environment's keys; suite: the whole test suite "
+                    "once a repeat, ~6 min)")
     a = ap.parse_args()
     global clock
     clock = CLOCKS[a.clock]
@@ -205,10 +210,13 @@ def main() -> int:
         fidelity_section(n, record)
     if "sweep" in a.only:
         sweep_section(n, record, a.clock)
+    if "suite" in a.only:
+        suite_section(n, record)
     return _report(a, out, timing, n)
 
 
-SECTIONS = ("loops", "analytic", "logging", "compare", "gym", "fidelity", "sweep")
+SECTIONS = ("loops", "analytic", "logging", "compare", "gym", "fidelity", "sweep", "suite")
+DEFAULT_SECTIONS = SECTIONS[:-1]
 
 
 def _sections(text: str) -> tuple[str, ...]:
@@ -274,6 +282,10 @@ def compare_section(n: int, record: Record) -> None:
     """``unicycle-mj compare`` end to end in a fresh process over the raw mj_step time of the
     steps it simulates; the imports it pays before it runs anything."""
     raw: list[float] = []
+    # the project's bytecode first, as an install writes it (a machine that sets
+    # PYTHONDONTWRITEBYTECODE would have each command compile ~170 modules, ~0.1 s)
+    for package in ("analytic", "unicycle_mj"):
+        compileall.compile_dir(Path(__file__).resolve().parent.parent / package, quiet=1)
     with tempfile.TemporaryDirectory() as tmp:
         exe = str(Path(sys.executable).with_name("unicycle-mj"))
         steps = preset_steps(PRESETS)
@@ -302,6 +314,21 @@ def compare_section(n: int, record: Record) -> None:
             for _ in range(min(n, 2))
         ])
 
+
+
+def suite_section(n: int, record: Record) -> None:
+    """The test suite as ``make test`` runs it (``pytest -q``, every test) in a fresh process,
+    once a repeat: its CPU (user + system, pytest and every process it waited for) and wall."""
+    root = Path(__file__).resolve().parent.parent
+    cpu, wall = [], []
+    for _ in range(n):
+        c0, t0 = cpu_seconds(), time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"],
+                       check=True, capture_output=True, cwd=root)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(cpu_seconds() - c0)
+    record("suite_cpu_s", cpu)
+    record("suite_wall_s", wall)
 
 
 def fidelity_section(n: int, record: Record) -> None:
@@ -435,10 +462,40 @@ def gym_section(n: int, record: Record) -> None:
     envs.close()
 
 
+TARGETS: dict[str, tuple[str, float]] = {
+    "driver_vs_raw": (">=", 0.85),
+    "python_driver_vs_raw": (">=", 0.7),
+    "analytic_vs_mujoco": ("<=", 0.5),
+    "logging_vs_sim": ("<=", 0.1),
+    "compare_vs_physics": ("<=", 2.5),
+    "sweep_vs_raw": (">=", 0.7),
+    "sweep_speedup": (">=", 1.7),
+    "sweep_threads_speedup": (">=", 1.8),
+    "suite_cpu_s": ("<=", 240.0),
+}
+"""Each targeted key's target (the module docstring says what each measures): the median of
+its repeats against it."""
+
+
+def meets(key: str, value: float) -> bool | None:
+    """Whether ``value`` of ``key`` meets its target (None: the key has none)."""
+    if key not in TARGETS:
+        return None
+    op, bound = TARGETS[key]
+    return value >= bound if op == ">=" else value <= bound
+
+
 def _report(a: argparse.Namespace, out: dict, timing: dict, n: int) -> int:
-    report = {**out, "timing": timing, "repeats": n, "preset": PRESET, "clock": a.clock}
+    met = {k: meets(k, v) for k, v in out.items() if k in TARGETS}
+    report = {**out, "timing": timing, "repeats": n, "preset": PRESET, "clock": a.clock,
+              "targets": {k: {"target": " ".join(map(str, TARGETS[k])), "met": m}
+                          for k, m in met.items()}}
     for k, v in out.items():
-        print(f"{k:<20} {v:.4g}", file=sys.stderr if a.json == "-" else sys.stdout)
+        lo, hi = timing[f"{k}_range"]
+        verdict = (f"  target {TARGETS[k][0]} {TARGETS[k][1]:g}: "
+                   f"{'met' if met[k] else 'NOT met'}") if k in met else ""
+        print(f"{k:<26} {v:.4g} [{lo:.4g}-{hi:.4g}]{verdict}",
+              file=sys.stderr if a.json == "-" else sys.stdout)
     if a.json:
         text = json.dumps(report, indent=2)
         if a.json == "-":

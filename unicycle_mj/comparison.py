@@ -10,12 +10,14 @@ from __future__ import annotations
 import contextlib
 import copy
 import dataclasses
+import functools
+import os
 import re
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 from analytic.controllers import Controller, default_controller, describe_controller
 from analytic.scenario import Scenario
@@ -23,6 +25,8 @@ from analytic.trajectory import Trajectory
 from unicycle_mj.deviation import Deviation, compare
 from unicycle_mj.simulators import REFERENCE, SIMULATORS, check_models, settings_for
 from unicycle_mj.verdict import Verdict, check_tolerances, judge
+
+R = TypeVar("R")
 
 DEFAULT_MODELS = (REFERENCE, "mujoco")
 
@@ -146,9 +150,8 @@ def run_models(
         watch: a context entered around each model's run, given its name (e.g. a live
             viewer stream, `unicycle_mj.view.live`); it changes nothing in the runs.
         threads: run the models concurrently in threads (see above; not with ``watch``,
-            whose contexts follow one another). Ctrl-C or a stop signal raises at once; the
-            runs under way cannot be interrupted and end in their threads (the command's
-            exit ends them, an interpreter's waits for them).
+            whose contexts follow one another). Ctrl-C or a stop signal raises at once
+            (`concurrently`).
 
     Returns:
         A `Comparison` with ``runs``, ``deviations``, ``verdict`` (pass or fail against
@@ -165,21 +168,9 @@ def run_models(
     def fly(name: str) -> Trajectory:
         return SIMULATORS[name].simulate(scenario, copy.deepcopy(ctrl), used[name])
 
-    if threads and len(names) > 1 and watch is None:
-        ex = ThreadPoolExecutor(len(names), thread_name_prefix="unicycle-model")
-        try:
-            futures = {n: ex.submit(fly, n) for n in names}
-            runs = {n: f.result() for n, f in futures.items()}
-        except Exception:
-            ex.shutdown()
-            raise
-        except BaseException:
-            # Ctrl-C or SIGTERM (`unicycle_mj.lifetime.Stopped`): unwind now, not when the
-            # runs still under way end (a long run's remaining seconds); the command's exit
-            # ends their threads
-            ex.shutdown(wait=False, cancel_futures=True)
-            raise
-        ex.shutdown()
+    if threads and watch is None:
+        runs = dict(zip(names, concurrently([functools.partial(fly, n) for n in names],
+                                            "unicycle-model"), strict=True))
     else:
         runs = {}
         for n in names:
@@ -188,6 +179,40 @@ def run_models(
     ref = runs[REFERENCE]
     deviations = {n: compare(ref, tr) for n, tr in runs.items() if n != REFERENCE}
     return Comparison(scenario, ctrl, used, runs, deviations, tolerances=overrides)
+
+
+def concurrently(calls: Sequence[Callable[[], R]], name: str = "unicycle-run",
+                 workers: int | None = None) -> list[R]:
+    """Each of ``calls``' results, in order, the calls run at once, one thread each (threads
+    named ``name``), at most ``workers`` at a time (default: all): for runs whose loops step
+    without the GIL (the compiled loops), which then share the cores. The first call (in order)
+    that raised raises here, after all have ended.
+
+    Ctrl-C or a stop signal (`unicycle_mj.lifetime.Stopped`) raises at once instead: the
+    calls not started are dropped and those under way, which cannot be interrupted, end in
+    their threads (the command's exit ends them; an interpreter's exit waits for them), so a
+    stopped command does not wait out a long run's remaining seconds."""
+    n = min(len(calls), workers or len(calls))
+    if n < 2:
+        return [call() for call in calls]
+    ex = ThreadPoolExecutor(n, thread_name_prefix=name)
+    try:
+        futures = [ex.submit(call) for call in calls]
+        results = [f.result() for f in futures]
+    except Exception:
+        ex.shutdown()
+        raise
+    except BaseException:
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown()
+    return results
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system says)."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity is not None else os.cpu_count() or 1
 
 
 def entity_part(name: str) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import threading
 from collections.abc import Callable
@@ -32,6 +33,7 @@ from unicycle_mj.cli.outputs import (
     web_step,
 )
 from unicycle_mj.cli.text import fmt, format_run, split_timing, sweep_table
+from unicycle_mj.lifetime import imports_uncollected
 
 
 def accepts(func: Any, name: str) -> bool:
@@ -212,7 +214,8 @@ def import_meanwhile(name: str) -> Callable[[], ModuleType]:
 
     def load() -> None:
         try:
-            box["module"] = importlib.import_module(name)
+            with imports_uncollected():
+                box["module"] = importlib.import_module(name)
         except BaseException:  # noqa: BLE001 - imported again below, where it raises
             pass
 
@@ -227,7 +230,7 @@ def import_meanwhile(name: str) -> Callable[[], ModuleType]:
 
 
 def cmd_compare(a: argparse.Namespace) -> int:
-    from unicycle_mj.comparison import run_models
+    from unicycle_mj.comparison import concurrently, run_models, usable_cores
     from unicycle_mj.verdict import parse_tolerances
 
     maneuvers = maneuvers_from_args(a)
@@ -244,13 +247,22 @@ def cmd_compare(a: argparse.Namespace) -> int:
     export = export_step(a, [m.scenario.name for m in maneuvers])
     live = live_stream(a, maneuvers) if a.live else None
     viewers = {} if live is not None else {"spawn": a.spawn, "connect_url": a.connect}
-    # Rerun (about a third of the command's CPU) is imported while the models fly, and the
-    # models of a comparison fly at once: the compiled loops step without the GIL
+    # Rerun (about a third of the command's CPU) is imported while the models fly; the
+    # comparisons fly at once on the other cores (on two: one after another) and the models of
+    # each at once: the compiled loops step without the GIL. A live stream shows one model
+    # after another.
     logs = bool(a.out or a.serve or any(viewers.values()))
     layout = import_meanwhile("unicycle_mj.view.layout") if logs else None
-    runs = [run_models(m.scenario, m.controller, m.models, m.settings, tol,
-                       watch=live.watch(i) if live else None, threads=True)
-            for i, (m, tol) in enumerate(zip(maneuvers, tolerances, strict=True))]
+    if live is None:
+        runs = concurrently([
+            functools.partial(run_models, m.scenario, m.controller, m.models, m.settings, tol,
+                              threads=True)
+            for m, tol in zip(maneuvers, tolerances, strict=True)],
+            workers=max(1, usable_cores() - 1) if logs else None)
+    else:
+        runs = [run_models(m.scenario, m.controller, m.models, m.settings, tol,
+                           watch=live.watch(i))
+                for i, (m, tol) in enumerate(zip(maneuvers, tolerances, strict=True))]
     verdicts = [r.verdict for r in runs]
     report = {"passed": all(v.passed for v in verdicts), "runs": [r.report() for r in runs]}
     table = "\n\n".join(format_run(r) for r in runs)
