@@ -150,7 +150,8 @@ def run_models(
         watch: a context entered around each model's run, given its name (e.g. a live
             viewer stream, `unicycle_mj.view.live`); it changes nothing in the runs.
         threads: run the models concurrently in threads (see above; not with ``watch``,
-            whose contexts follow one another).
+            whose contexts follow one another). Ctrl-C or a stop signal raises at once
+            (`concurrently`).
 
     Returns:
         A `Comparison` with ``runs``, ``deviations``, ``verdict`` (pass or fail against
@@ -185,13 +186,27 @@ def concurrently(calls: Sequence[Callable[[], R]], name: str = "unicycle-run",
     """Each of ``calls``' results, in order, the calls run at once, one thread each (threads
     named ``name``), at most ``workers`` at a time (default: all): for runs whose loops step
     without the GIL (the compiled loops), which then share the cores. The first call (in order)
-    that raised raises here, after all have ended."""
+    that raised raises here, after all have ended.
+
+    Ctrl-C or a stop signal (`unicycle_mj.lifetime.Stopped`) raises at once instead: the
+    calls not started are dropped and those under way, which cannot be interrupted, end in
+    their threads (the command's exit ends them; an interpreter's exit waits for them), so a
+    stopped command does not wait out a long run's remaining seconds."""
     n = min(len(calls), workers or len(calls))
     if n < 2:
         return [call() for call in calls]
-    with ThreadPoolExecutor(n, thread_name_prefix=name) as ex:
+    ex = ThreadPoolExecutor(n, thread_name_prefix=name)
+    try:
         futures = [ex.submit(call) for call in calls]
-        return [f.result() for f in futures]
+        results = [f.result() for f in futures]
+    except Exception:
+        ex.shutdown()
+        raise
+    except BaseException:
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown()
+    return results
 
 
 def usable_cores() -> int:
