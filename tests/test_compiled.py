@@ -148,11 +148,19 @@ DIVERGING = (
              initial=State(w2=0.5 / 0.3)),
     PolePlacement.design(0.5, preset("paper-slow").params, (-9.1875,) * 6),
 )
+# the slider reaches the axle's end at t = 0.02 s and MuJoCo warns a few steps later: the
+# compiled loop stops at the sample the caller ends the run at, as the Python loop does
+SLIDER_END = (
+    Scenario(Circle(-3.0, heading=0.7, origin=(1.0, -2.0)), 1.0, duration=1.0,
+             control=ControlMode("held", 0.001), initial=State(w2=1.0 / 0.3)),
+    PolePlacement.design(1.0, poles=(-12.0,) * 6),
+)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(case=cases())
 @example(case=DIVERGING)
+@example(case=SLIDER_END)
 def test_compiled_loop_is_the_python_loop(case):
     """The compiled loop, the Python loop (its observation in C: `compiled.CompiledObserver`)
     and the Python loop all in Python fly the same trajectory."""

@@ -22,7 +22,7 @@
 
 #include <mujoco/mujoco.h>
 
-#define UCM_VERSION 7
+#define UCM_VERSION 8
 
 enum { UCM_CONTINUOUS = 0, UCM_HELD = 1 };
 enum { UCM_PATH_PIECES = 0, UCM_PATH_STRAIGHT = 1, UCM_PATH_CIRCLE = 2 };
@@ -74,6 +74,7 @@ typedef struct {
   double* rec_margin;   // n_rows: 1 - kappa(s) eps at each sample
   double tilt_limit;    // a sample with |tilt| >= this is flagged (the run fell)
   double frame_margin;  // ... and one with 1 - kappa(s) eps <= this (the path frame singular)
+  double slider_limit;  // ... and one with |r| >= this (the slider at the axle's end)
   double* rec_reaction;  // n_rows x 3: (N, F_lon, F_lat) at each sample
   int contact_ids[3];   // the geoms wheel_contact and ground, the body wheel
   // ---- loop state
@@ -451,14 +452,15 @@ static int record(ucm_ctx* c) {
   c->rec_margin[c->row] = margin;
   c->row++;
   // what simulate._check tests, so that it builds its report only where one is due
-  int flagged = margin <= c->frame_margin || fabs(c->x[4]) >= c->tilt_limit || warned(d);
+  int flagged = margin <= c->frame_margin || fabs(c->x[4]) >= c->tilt_limit ||
+                fabs(c->x[5]) >= c->slider_limit || warned(d);
   for (int i = 0; i < N_X + N_Q && !flagged; i++) flagged = !isfinite(r[i]);
   return flagged ? UCM_FLAGGED : UCM_OK;
 }
 
 // Run n_steps MuJoCo steps under the law, then record the next sample (n_steps = 0: only
 // record). Returns UCM_OK, UCM_FLAGGED (recorded, and the sample needs simulate._check: not
-// finite, off the path frame, fallen or MuJoCo warned), UCM_WARNING (MuJoCo warned in the step
+// finite, off the path frame, fallen, the slider at the axle's end or MuJoCo warned), UCM_WARNING (MuJoCo warned in the step
 // from pre_time; nothing recorded) or UCM_CALLBACK_ERROR (the Python global projection failed).
 int ucm_advance(ucm_ctx* c, int n_steps) {
   const mjModel* m = c->m;

@@ -57,7 +57,7 @@ import numpy as np
 from analytic import native
 from analytic.compiled import gains_of as gains_of  # the same K for both loops
 
-UCM_VERSION = 7
+UCM_VERSION = 8
 CONTINUOUS, HELD = 0, 1
 PATH_PIECES, PATH_STRAIGHT, PATH_CIRCLE = 0, 1, 2
 OK, WARNING, CALLBACK_ERROR, FLAGGED = 0, 1, 2, 3
@@ -175,6 +175,7 @@ class _Ctx(ctypes.Structure):
         ("rec_margin", _P),
         ("tilt_limit", ctypes.c_double),
         ("frame_margin", ctypes.c_double),
+        ("slider_limit", ctypes.c_double),
         ("rec_reaction", _P),
         ("contact_ids", ctypes.c_int * 3),
         ("row", ctypes.c_int),
@@ -462,8 +463,9 @@ class CompiledLoop:
     ``rec`` (n, 16) receives (*State, *PathState, u, x_P', y_P') per sample; ``qpos``,
     ``qvel`` MuJoCo's state; ``margin`` 1 - kappa(s) eps. `advance` (n_steps) runs that many
     steps and records the next row; `advance` (0) records the current state. A recorded row
-    with |tilt| >= ``tilt_limit``, a margin <= ``frame_margin``, a non-finite State or
-    PathState, or a MuJoCo warning is flagged (`advance` returns FLAGGED) for the caller's check.
+    with |tilt| >= ``tilt_limit``, a margin <= ``frame_margin``, |r| >= ``slider_limit``, a
+    non-finite State or PathState, or a MuJoCo warning is flagged (`advance` returns FLAGGED)
+    for the caller's check: every row where the caller may end the run.
     """
 
     def __init__(
@@ -485,6 +487,7 @@ class CompiledLoop:
         contact_ids: Sequence[int],
         tilt_limit: float = math.inf,
         frame_margin: float = -math.inf,
+        slider_limit: float = math.inf,
     ) -> None:
         lib = load()
         if lib is None:
@@ -507,7 +510,7 @@ class CompiledLoop:
         c.mode, c.hold_steps, c.actuator = mode, max(int(hold_steps), 1), actuator
         c.n_rows = rec.shape[0]
         c.radius = radius
-        c.tilt_limit, c.frame_margin = tilt_limit, frame_margin
+        c.tilt_limit, c.frame_margin, c.slider_limit = tilt_limit, frame_margin, slider_limit
         c.gains[:] = tuple(gains)
         c.rec, c.rec_qpos = rec.ctypes.data_as(_P), qpos.ctypes.data_as(_P)
         c.rec_qvel, c.rec_margin = qvel.ctypes.data_as(_P), margin.ctypes.data_as(_P)

@@ -599,7 +599,7 @@ def _compiled(
         scenario.params.radius, compiled.HELD if scenario.control.held else compiled.CONTINUOUS,
         hold, actuator, out.rec, out.qpos, out.qvel, out.margin, out.reaction,
         (reader.wheel_geom, reader.ground_geom, reader.wheel_body), scenario.tilt_limit,
-        PATH_FRAME_MARGIN,
+        PATH_FRAME_MARGIN, scenario.params.axle_half_length,
     )  # fmt: skip
 
 
