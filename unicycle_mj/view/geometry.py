@@ -46,11 +46,13 @@ def log_series(
     entity: str,
     times: Sequence[rr.TimeColumn] | None,
     values: np.ndarray | None,
-    style: rr.SeriesLines,
+    style: rr.SeriesLines | None,
 ) -> None:
-    """One plotted signal: its line ``style`` (static), then ``values`` at ``times`` in one
-    column batch (none if ``times`` is None: a run without samples still gets its legend)."""
-    rec.log(entity, style, static=True)
+    """One plotted signal: its line ``style`` (static; None: logged already), then ``values``
+    at ``times`` in one column batch (none if ``times`` is None: a run without samples still
+    gets its legend)."""
+    if style is not None:
+        rec.log(entity, style, static=True)
     if times is not None:
         rec.send_columns(entity, times, rr.Scalars.columns(scalars=values))
 

@@ -129,7 +129,9 @@ def log_comparison(
         )
         t = time_columns(tr.time) if len(tr) else None
         times[name] = t
-        style = series_style(name, k, c.reference)
+        # a live stream logged the style when it began the model (once: a second static log
+        # may land in a chunk of its own, and then the viewer holds two)
+        style = None if name in (streamed or {}) else series_style(name, k, c.reference)
         sent = (streamed or {}).get(name, 0)
         rest = time_columns(tr.time[sent:]) if len(tr) > sent else None
         for key in SERIES:
