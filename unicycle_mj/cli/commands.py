@@ -207,15 +207,19 @@ def path_frame_error(scenario, trajectories) -> InvalidInputError | None:
     return None
 
 
-def import_meanwhile(name: str) -> Callable[[], ModuleType]:
-    """Start importing module ``name`` in a thread; the returned call waits for it (and imports
-    it here, as usual, should the thread have failed: the error is then this thread's)."""
+def import_meanwhile(name: str, prepare: str | None = None) -> Callable[[], ModuleType]:
+    """Start importing module ``name`` in a thread, then calling its function ``prepare`` if
+    given; the returned call waits for it (and imports it here, as usual, should the thread
+    have failed: the error is then this thread's)."""
     box: dict[str, ModuleType] = {}
 
     def load() -> None:
         try:
             with imports_uncollected():
-                box["module"] = importlib.import_module(name)
+                module = importlib.import_module(name)
+                if prepare is not None:
+                    getattr(module, prepare)()
+            box["module"] = module
         except BaseException:  # noqa: BLE001 - imported again below, where it raises
             pass
 
@@ -252,7 +256,7 @@ def cmd_compare(a: argparse.Namespace) -> int:
     # each at once: the compiled loops step without the GIL. A live stream shows one model
     # after another.
     logs = bool(a.out or a.serve or any(viewers.values()))
-    layout = import_meanwhile("unicycle_mj.view.layout") if logs else None
+    layout = import_meanwhile("unicycle_mj.view.layout", "prepare") if logs else None
     if live is None:
         runs = concurrently([
             functools.partial(run_models, m.scenario, m.controller, m.models, m.settings, tol,

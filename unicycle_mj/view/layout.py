@@ -76,6 +76,18 @@ def model_offset(comparison: Comparison, name: str) -> tuple[float, float, float
     return (0.0, MODEL_SPACING * others.index(name), 0.0)
 
 
+def prepare() -> None:
+    """Read now what a process's first recording reads once (`unicycle-mj compare` calls this
+    in the thread that imports the module, while its models fly): numpy.ma, which Rerun's
+    axis ranges convert through (~18 ms), and the provenance block's installed versions and
+    file digests (`unicycle_mj.provenance.current`, ~30 ms)."""
+    import numpy.ma  # noqa: F401
+
+    from unicycle_mj.provenance import current
+
+    current()
+
+
 def log_comparisons(
     comparisons: Sequence[Comparison], path: str | Path | None = None, **sinks
 ) -> Logged:
