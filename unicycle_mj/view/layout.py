@@ -79,13 +79,20 @@ def model_offset(comparison: Comparison, name: str) -> tuple[float, float, float
 def prepare() -> None:
     """Read now what a process's first recording reads once (`unicycle-mj compare` calls this
     in the thread that imports the module, while its models fly): numpy.ma, which Rerun's
-    axis ranges convert through (~18 ms), and the provenance block's installed versions and
-    file digests (`unicycle_mj.provenance.current`, ~30 ms)."""
+    axis ranges convert through (~18 ms), the provenance block's installed versions and file
+    digests (`unicycle_mj.provenance.current`, ~30 ms), and Rerun's start of its first
+    recording (its encoders, ~12 ms: one row logged to a recording in memory, dropped)."""
     import numpy.ma  # noqa: F401
 
     from unicycle_mj.provenance import current
 
     current()
+    warm = rr.RecordingStream("unicycle-mj-warm-up")
+    memory = warm.memory_recording()
+    warm.log("warm-up", rr.Scalars(0.0))
+    warm.flush()
+    memory.drain_as_bytes()
+    warm.disconnect()
 
 
 def log_comparisons(
