@@ -10,15 +10,18 @@ that every ``finally`` that ends a child runs, then exits 128 + the signal's num
 from __future__ import annotations
 
 import ctypes
-import multiprocessing
 import os
 import signal
 import sys
 import threading
 from collections.abc import Callable, Iterator
-from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # imported where a pool is made: a command that makes none (compare) does
+    # not pay multiprocessing's and the process pool's imports (~20 ms)
+    import multiprocessing.context
+    from concurrent.futures import Executor, ProcessPoolExecutor
 
 PR_SET_PDEATHSIG = 1
 """prctl option: the signal the calling process gets when its parent thread dies (linux/prctl.h)."""
@@ -126,6 +129,8 @@ def worker_pool(workers: int, **kwargs: Any) -> Iterator[ProcessPoolExecutor]:
     (Ctrl-C, `Stopped`), its workers are ended rather than waited for, and no future is
     cancelled first (Python 3.11's pool manager raises InvalidStateError in its thread for a
     cancelled future once its workers are gone)."""
+    from concurrent.futures import ProcessPoolExecutor
+
     ex = ProcessPoolExecutor(workers, initializer=worker_init, initargs=(os.getpid(),), **kwargs)
     try:
         yield ex
@@ -142,6 +147,8 @@ def pool_context() -> multiprocessing.context.BaseContext | None:
     multi-threaded process may deadlock). Workers from a fork server (Python 3.14's default on
     Linux) or spawned import the package again, each: ``python benchmarks/sweep_parts.py
     --start-methods`` measures the sweep by start method."""
+    import multiprocessing
+
     if sys.platform.startswith("linux") and threading.active_count() == 1:
         return multiprocessing.get_context("fork")
     return None
