@@ -51,7 +51,8 @@ def _samples(
         d.g: TABLE_1.gravity,
     }
     poles = -rng.uniform(0.5, 10.0, size=(n, 6))
-    lam = {d.Lam[k]: np.array([_esym(p, k + 1) for p in poles]) for k in range(6)}
+    coefficients = np.array([np.poly(p) for p in poles])  # once per pole set, not per Lambda_k
+    lam = {d.Lam[k]: np.array([_esym(c, k + 1) for c in coefficients]) for k in range(6)}
     out = {}
     for sym in symbols:
         if sym in base:
@@ -71,8 +72,10 @@ def _samples(
     return out
 
 
-def _esym(p: np.ndarray, k: int) -> float:
-    return float(np.poly(p)[k] * (-1) ** k)
+def _esym(coefficients: np.ndarray, k: int) -> float:
+    """The k-th elementary symmetric polynomial of the roots whose monic polynomial has
+    ``coefficients`` (`np.poly`): (-1)^k times its k-th coefficient."""
+    return float(coefficients[k] * (-1) ** k)
 
 
 def residual(a: sp.Expr, b: sp.Expr, rng: np.random.Generator, n: int = N_SAMPLES) -> float:
