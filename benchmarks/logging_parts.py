@@ -100,6 +100,11 @@ def parts(repeats: int) -> None:
     print(f"no data, an empty blueprint: {b * 1e3:.1f} ms ({b / t_sim:.3f})")
 
 
+def _spin(stop: threading.Event) -> None:
+    while not stop.is_set():
+        sum(range(1000))
+
+
 def beside_a_thread(repeats: int) -> None:
     """The runs' time alone, then with a thread running Python for as long beside them."""
     runs_time = _simulations()[1]
@@ -124,6 +129,30 @@ def beside_a_thread(repeats: int) -> None:
         thread.join()
     for name, v in (("alone", alone), ("beside a Python thread", beside)):
         print(f"runs {name:<24} {statistics.median(v) * 1e3:6.0f} ms "
+              f"(range {min(v) * 1e3:.0f}-{max(v) * 1e3:.0f})")
+    # MuJoCo's compiled loop alone: what its returns from C to the interpreter cost beside
+    # a thread that holds the GIL
+    from analytic.controllers import default_controller
+    from unicycle_mj.sim.model import load_model
+    from unicycle_mj.sim.simulate import simulate
+
+    sc = preset("paper-slow")
+    ctrl, model = default_controller(sc), load_model(sc.params)
+    alone, beside = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        simulate(sc, ctrl, model=model)
+        alone.append(time.perf_counter() - t)
+        stop = threading.Event()
+        thread = threading.Thread(target=_spin, args=(stop,))
+        thread.start()
+        t = time.perf_counter()
+        simulate(sc, ctrl, model=model)
+        beside.append(time.perf_counter() - t)
+        stop.set()
+        thread.join()
+    for name, v in (("alone", alone), ("beside a Python thread", beside)):
+        print(f"paper-slow on MuJoCo {name:<24} {statistics.median(v) * 1e3:6.0f} ms "
               f"(range {min(v) * 1e3:.0f}-{max(v) * 1e3:.0f})")
 
 
