@@ -20,6 +20,9 @@ def pytest_configure(config: pytest.Config) -> None:
     for package in ("analytic", "unicycle_mj"):
         compileall.compile_dir(ROOT / package, quiet=1)
     config.addinivalue_line(
+        "markers", "slow: one of the few tests that cost seconds each (a quick loop while "
+        "working: pytest -m 'not slow'; make test and .ci/run run every test)")
+    config.addinivalue_line(
         "markers", "needs(*parts): system parts or extras the test needs (helpers.PARTS); "
         "missing, it is skipped with the reason, or fails under CI=true")
 

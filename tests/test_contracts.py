@@ -72,6 +72,7 @@ def test_every_simulator_passes_check_simulator(name: str) -> None:
     assert checked and all(c.deviation.t_end == c.scenario.t_end for c in checked)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", entries("study"))
 def test_every_study_passes_check_study(name: str, quick_study) -> None:
     study = REGISTRIES["study"][name]

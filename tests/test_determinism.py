@@ -187,6 +187,7 @@ def test_json_identical_across_hash_seeds(tmp_path, argv):
     assert first["provenance"]["command"][:2] == ["unicycle-mj", argv[0]]
 
 
+@pytest.mark.slow
 def test_audit_json_identical_across_hash_seeds(tmp_path, audit_result):
     """The audit's CLI in a process of another hash seed against this session's audit (one
     symbolic derivation in a subprocess, not two)."""

@@ -15,7 +15,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-pytestmark = pytest.mark.needs("docs")
+pytestmark = [pytest.mark.needs("docs"), pytest.mark.slow]
 
 
 def text_of(page: Path) -> str:

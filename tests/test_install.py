@@ -74,6 +74,7 @@ def test_building_leaves_nothing_in_the_tree(wheel):
     assert not list(ROOT.glob("*.egg-info"))
 
 
+@pytest.mark.slow
 def test_fresh_venv_runs_outside_the_checkout(wheel, tmp_path):
     """A real fresh venv (no system site-packages); dependencies from the index (pip's cache
     makes it quick); no .pyc compiled at install, which is most of an install's time."""
@@ -120,6 +121,7 @@ SDIST_SUBSET = [
 module's source; the whole suite from an unpacked sdist is a run by hand (docs/packaging.md)."""
 
 
+@pytest.mark.slow
 def test_sdist_is_self_contained(tmp_path):
     """The sdist (as `python -m build --sdist` makes it) holds the folders its tests read, and
     a cheap part of its tests passes from it unpacked, away from the checkout."""

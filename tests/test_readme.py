@@ -77,3 +77,21 @@ def test_links_resolve_and_it_stays_short():
         (README.parent / link).exists() for link in links if "://" not in link
     ), [link for link in links if not (README.parent / link).exists()]
     assert 150 <= text.count("\n") <= 200
+
+
+def test_performance_table_keys_and_targets_are_the_benchmarks():
+    """Each row of the README's performance table is a key of `benchmarks/run.py` with the
+    target that script judges it by (its measured column is a run's, not checked here)."""
+    spec = importlib.util.spec_from_file_location(
+        "benchmarks_run", README.parent / "benchmarks" / "run.py")
+    assert spec is not None and spec.loader is not None
+    run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run)
+    text = README.read_text()
+    block = text[text.index("<!-- performance-table"):text.index("<!-- end performance-table")]
+    rows = re.findall(r"^\| `(\w+)` \|[^|]*\| (<=|>=) ([\d.]+) \|", block, re.M)
+    assert len(rows) >= 4
+    for key, op, bound in rows:
+        assert run.TARGETS[key] == (op, float(bound)), key
+    assert run.meets("compare_vs_physics", 2.5) and not run.meets("compare_vs_physics", 2.51)
+    assert run.meets("suite_cpu_s", 240.0) and not run.meets("sweep_threads_speedup", 1.79)

@@ -28,6 +28,7 @@ def comparisons():
     return {kind: run_models(sc, models=tuple(MODELS)) for kind, sc in CASES.items()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", sorted(PATH_TYPES))
 def test_every_model_flies_every_path_type(comparisons, kind):
     c = comparisons[kind]

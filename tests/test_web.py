@@ -61,6 +61,7 @@ def listening(pid: int) -> set[tuple[str, int]]:
     }
 
 
+@pytest.mark.slow
 @pytest.mark.needs("chromium")
 def test_web_viewer_in_headless_chromium_shows_the_comparison(tmp_path):
     web, grpc = free_port(), free_port()
