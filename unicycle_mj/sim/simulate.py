@@ -43,7 +43,6 @@ import numpy as np
 from analytic.controllers import Controller, default_controller, dynamics_of
 from analytic.driver import (
     PATH_FRAME_MARGIN,
-    SLIDER,
     STATE_NAMES,
     ClosedLoop,
     Law,
@@ -511,10 +510,7 @@ class _MujocoStepper:
         return None
 
     def advance(self, n: int, t: float) -> int:
-        rc = self._advance(n)
-        if rc == OK and past_slider_limit(self.scenario, self.out.rec[self.inner.rows - 1, SLIDER]):
-            return FLAGGED  # both loops flag the other limits themselves
-        return rc
+        return self._advance(n)  # both loops flag every limit themselves
 
     def observe(self) -> Observation:
         k = self.inner.rows - 1
@@ -623,7 +619,7 @@ class _PythonLoop:
         out: _Records,
     ) -> None:
         self.m, self.d, self.out, self.hold, self.actuator = m, d, out, hold, actuator
-        self.held = scenario.control.held
+        self.held, self.scenario = scenario.control.held, scenario
         self.tilt_limit = scenario.tilt_limit
         self.params, self.path = scenario.params, scenario.path
         self.radius, self.locate = scenario.params.radius, scenario.path.locate_scalar
@@ -762,6 +758,7 @@ class _PythonLoop:
         return (
             margin <= PATH_FRAME_MARGIN
             or abs(x.tilt) >= self.tilt_limit
+            or past_slider_limit(self.scenario, x.slider_pos)
             or not math.isfinite(sum(x) + sum(q))
             or any(d.warning.number.tolist())
         )
