@@ -19,6 +19,7 @@ import tempfile
 import threading
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
 
 from timers import PartTimes
@@ -105,55 +106,40 @@ def _spin(stop: threading.Event) -> None:
         sum(range(1000))
 
 
-def beside_a_thread(repeats: int) -> None:
-    """The runs' time alone, then with a thread running Python for as long beside them."""
-    runs_time = _simulations()[1]
-    from analytic.presets import PRESETS, preset
-    from unicycle_mj.comparison import run_models
-
-    def busy() -> None:
-        t = time.perf_counter()
-        while time.perf_counter() - t < runs_time:
-            sum(range(1000))
-
-    alone, beside = [], []
-    for _ in range(repeats):  # interleaved
-        t = time.perf_counter()
-        [run_models(preset(name)) for name in PRESETS]
-        alone.append(time.perf_counter() - t)
-        thread = threading.Thread(target=busy)
-        t = time.perf_counter()
-        thread.start()
-        [run_models(preset(name)) for name in PRESETS]
-        beside.append(time.perf_counter() - t)
-        thread.join()
-    for name, v in (("alone", alone), ("beside a Python thread", beside)):
-        print(f"runs {name:<24} {statistics.median(v) * 1e3:6.0f} ms "
-              f"(range {min(v) * 1e3:.0f}-{max(v) * 1e3:.0f})")
-    # MuJoCo's compiled loop alone: what its returns from C to the interpreter cost beside
-    # a thread that holds the GIL
-    from analytic.controllers import default_controller
-    from unicycle_mj.sim.model import load_model
-    from unicycle_mj.sim.simulate import simulate
-
-    sc = preset("paper-slow")
-    ctrl, model = default_controller(sc), load_model(sc.params)
+def alone_and_beside(label: str, run: Callable[[], object], repeats: int) -> None:
+    """Print ``run``'s wall time alone, then beside a thread running Python for as long
+    (interleaved, medians and ranges in ms)."""
     alone, beside = [], []
     for _ in range(repeats):
         t = time.perf_counter()
-        simulate(sc, ctrl, model=model)
+        run()
         alone.append(time.perf_counter() - t)
         stop = threading.Event()
         thread = threading.Thread(target=_spin, args=(stop,))
         thread.start()
         t = time.perf_counter()
-        simulate(sc, ctrl, model=model)
+        run()
         beside.append(time.perf_counter() - t)
         stop.set()
         thread.join()
     for name, v in (("alone", alone), ("beside a Python thread", beside)):
-        print(f"paper-slow on MuJoCo {name:<24} {statistics.median(v) * 1e3:6.0f} ms "
+        print(f"{label} {name:<24} {statistics.median(v) * 1e3:6.0f} ms "
               f"(range {min(v) * 1e3:.0f}-{max(v) * 1e3:.0f})")
+
+
+def beside_a_thread(repeats: int) -> None:
+    """Both presets' comparisons, then MuJoCo's compiled loop alone (what its returns from C
+    to the interpreter cost beside a thread that holds the GIL), each alone and beside it."""
+    from analytic.controllers import default_controller
+    from analytic.presets import PRESETS, preset
+    from unicycle_mj.comparison import run_models
+    from unicycle_mj.sim.model import load_model
+    from unicycle_mj.sim.simulate import simulate
+
+    alone_and_beside("runs", lambda: [run_models(preset(name)) for name in PRESETS], repeats)
+    sc = preset("paper-slow")
+    ctrl, model = default_controller(sc), load_model(sc.params)
+    alone_and_beside("paper-slow on MuJoCo", lambda: simulate(sc, ctrl, model=model), repeats)
 
 
 def main() -> int:
