@@ -1,4 +1,4 @@
-"""What the main job's Rerun logging costs, by part, and why Rerun is not imported in a thread.
+"""What the main job's Rerun logging costs, by part, and what a thread running Python costs runs beside it.
 
     python benchmarks/logging_parts.py [--repeats N] [--thread]
 
@@ -6,8 +6,9 @@ The main job's runs (both presets, both models) logged to an .rrd file ``N`` tim
 with a wall clock around each part (rerun-sdk encodes and writes in its own threads, so the
 elapsed time is what the caller waits for); medians in ms and as a share of the simulations
 (benchmarks/run.py's ``logging_vs_sim``). Then the same with no data and an empty blueprint:
-what a recording costs at all. With ``--thread``: the runs alone and beside a thread that
-runs Python for as long (what importing Rerun during the runs would be), medians of ``N``.
+what a recording costs at all. With ``--thread``: the runs, then paper-slow on MuJoCo alone,
+each alone and beside a thread that runs Python for as long (what compare's Rerun import in its
+thread is to the runs), medians of ``N``.
 """
 
 from __future__ import annotations
