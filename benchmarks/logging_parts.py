@@ -1,4 +1,4 @@
-"""What the main job's Rerun logging costs, by part, and what a thread running Python costs runs beside it.
+"""The main job's Rerun logging by part, and what a thread running Python costs runs beside it.
 
     python benchmarks/logging_parts.py [--repeats N] [--thread]
 
