@@ -186,3 +186,30 @@ def test_missing_recording_fails_clearly(tmp_path):
 def test_docs_screenshot_is_small():
     png = Path(__file__).resolve().parent.parent / "docs" / "images" / "web.png"
     assert png.is_file() and png.stat().st_size < 500_000
+
+
+def test_the_viewer_idles_while_it_serves(tmp_path):
+    """The viewer binary serving a recording sent to it uses no CPU between requests (given the
+    file on its command line, rerun 0.41 keeps a thread at 100 % of a core)."""
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    from unicycle_mj.view.web import WebViewer
+
+    rrd = tmp_path / "small.rrd"
+    rec = rr.RecordingStream("unicycle-mj-test", recording_id="idle")
+    rec.save(rrd, default_blueprint=rrb.Blueprint(rrb.TimeSeriesView(origin="/x")))
+    for i in range(50):
+        rec.set_time("time", duration=i * 0.01)
+        rec.log("x", rr.Scalars([float(i)]))
+    rec.flush()
+    rec.disconnect()
+    with WebViewer(rrd, WebAddress("127.0.0.1", free_port(), free_port())) as viewer:
+        server = psutil.Process(viewer.process.pid)
+        before = server.cpu_times()
+        sleep = 2.0
+        psutil.wait_procs([server], timeout=sleep)
+        after = server.cpu_times()
+        assert viewer.running()
+    busy = (after.user + after.system) - (before.user + before.system)
+    assert busy < 0.2 * sleep, f"the server used {busy:.2f} s of CPU in {sleep:g} s of idling"

@@ -2,11 +2,13 @@
 
 The viewer binary shipped with rerun-sdk does the serving::
 
-    rerun FILE.rrd --serve-web --bind HOST --port GRPC_PORT --web-viewer-port WEB_PORT
+    rerun --serve-web --bind HOST --port GRPC_PORT --web-viewer-port WEB_PORT
 
-It loads the file into its gRPC server (``rerun+http://HOST:GRPC_PORT/proxy``, which native
-viewers can connect to as well) and hosts the web viewer over HTTP (``http://HOST:WEB_PORT``),
-both bound to HOST, 127.0.0.1 by default. The page's ``?url=`` names the gRPC server, so the
+It runs a gRPC server (``rerun+http://HOST:GRPC_PORT/proxy``, which native viewers can connect
+to as well) and hosts the web viewer over HTTP (``http://HOST:WEB_PORT``), both bound to HOST,
+127.0.0.1 by default. This process then sends the file to the server as the SDK logs, over gRPC:
+given the file on its command line instead, the binary (rerun 0.41) keeps a thread at 100 % of
+a core for as long as it serves, polling the finished file's channel. The page's ``?url=`` names the gRPC server, so the
 browser needs both ports: ``ssh -N -L WEB_PORT:127.0.0.1:WEB_PORT -L GRPC_PORT:127.0.0.1:GRPC_PORT``.
 (rerun-sdk 0.41's ``rr.serve_web_viewer`` takes no bind address and listens on 0.0.0.0.)
 
@@ -184,7 +186,6 @@ class WebViewer:
         a = self.address
         cmd = [
             rerun_executable(),
-            str(self.rrd.resolve()),
             "--serve-web",
             "--bind",
             a.host,
@@ -223,7 +224,41 @@ class WebViewer:
                 waiting.pop(0)
             else:
                 sleep(0.1)
+        try:
+            self._send()
+        except Exception as exc:  # noqa: BLE001 - any failure to load is the viewer's
+            raise self.failure(f"could not be sent the recording ({exc})") from None
         return self
+
+    def _send(self) -> None:
+        """The file's recordings to the server, their ids kept, and its blueprint made the
+        active one (as the viewer does for a blueprint in a file it opens)."""
+        import rerun as rr
+        from rerun import bindings
+        from rerun.chunk import RrdReader
+
+        reader = RrdReader(self.rrd)
+        recordings, blueprints = reader.recordings(), reader.blueprints()
+        if not recordings:
+            raise RerunError(f"recording {str(self.rrd)!r} holds no recording")
+        url = f"rerun+http://{_bracketed(self.address.local_host)}:{self.address.grpc_port}/proxy"
+        for entry in recordings:
+            rec = rr.RecordingStream(entry.application_id, recording_id=entry.recording_id,
+                                     send_properties=False)
+            rec.connect_grpc(url)
+            rr.send_chunks(reader.store(store=entry), recording=rec)
+            for bp_entry in (b for b in blueprints if b.application_id == entry.application_id):
+                # the SDK's own route for a blueprint (rr.send_blueprint builds it from
+                # rerun.blueprint objects; this one is read from the file)
+                stream = rr.RecordingStream._from_native(bindings.new_blueprint(
+                    application_id=bp_entry.application_id, make_default=False,
+                    make_thread_default=False))
+                storage = stream.memory_recording()
+                rr.send_chunks(reader.store(store=bp_entry), recording=stream)
+                bindings.send_blueprint(storage.storage, make_active=True, make_default=True,
+                                        recording=rec.to_native())
+            rec.flush(timeout_sec=START_TIMEOUT)
+            rec.disconnect()
 
     def failure(self, what: str) -> RerunError:
         """A RerunError naming ``what`` happened, with the tail of the viewer's output."""
