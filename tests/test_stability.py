@@ -79,3 +79,30 @@ def test_format_and_log(report, tmp_path):
     mj = np.asarray(report.mujoco.real, dtype=float)
     np.testing.assert_array_equal(data["/stability/real/mujoco/0"]["Scalars:scalars"], mj[:, 0])
     assert "/stability/summary" in data
+
+
+def test_tilt_fit_computes_each_point_once():
+    """`fit_tilt_signal`'s Nelder-Mead, short of its tolerances on samples with a mode outside
+    its model, evaluates its collapsed simplex again until maxiter (~15,000 evaluations): the
+    memo computes each point once (the same deterministic residual, so the same fit)."""
+    from types import SimpleNamespace
+
+    from unicycle_mj import identify
+
+    t = np.linspace(0.0, 3.0, 200)
+    sq, om = 1.5, 12.0  # lambda^2 [1/s^2] of a growing pair, the fast oscillation [rad/s]
+    # a 1 % mode outside the fit's model, as MuJoCo's samples have: the fit runs to maxiter
+    tilt = 1e-3 * (np.cosh(np.sqrt(sq) * t) + np.sin(om * t) + 0.01 * np.sin(37.0 * t))
+    run = SimpleNamespace(time=t, state=SimpleNamespace(tilt=tilt))
+    points: list[tuple[float, float | None]] = []
+    residual = identify._tilt_residual
+
+    def counted(a: float, w: float | None, *rest):
+        points.append((a, w))
+        return residual(a, w, *rest)
+
+    monkeypatch_fit = pytest.MonkeyPatch()
+    with monkeypatch_fit.context() as mp:
+        mp.setattr(identify, "_tilt_residual", counted)
+        assert identify.fit_tilt_signal(run) == pytest.approx((sq, om), rel=1e-3)
+    assert 100 < len(points) == len(set(points))  # each point computed once

@@ -151,6 +151,22 @@ def _grid_start(
     )
 
 
+def _memoised(f: Callable[[np.ndarray], float]) -> Callable[[np.ndarray], float]:
+    """``f`` of a point, each distinct point computed once. Nelder-Mead's simplex collapses onto
+    one point in a few hundred evaluations and then, short of its tolerances, evaluates the same
+    points again until ``maxiter`` (~15,000 evaluations, ~230 distinct, a fit of MuJoCo's tilt):
+    the repeats are taken from here, the same floats."""
+    seen: dict[tuple[float, ...], float] = {}
+
+    def g(z: np.ndarray) -> float:
+        key = tuple(float(c) for c in z)
+        if key not in seen:
+            seen[key] = f(z)
+        return seen[key]
+
+    return g
+
+
 def fit_tilt_signal(run: Trajectory, oscillation: bool = True) -> tuple[float, float | None]:
     """Least-squares fit of the tilt signal alone: (lambda^2 [1/s^2], omega [rad/s]).
 
@@ -170,7 +186,7 @@ def fit_tilt_signal(run: Trajectory, oscillation: bool = True) -> tuple[float, f
         om_grid = np.linspace(OMEGA_RANGE[0], 40.0, 77)
         _, sq0, om0 = _grid_start(sq_grid, om_grid, t, y)
         res = minimize(
-            lambda z: _tilt_residual(z[0], z[1], t, y),
+            _memoised(lambda z: _tilt_residual(z[0], z[1], t, y)),
             [sq0, om0],
             method="Nelder-Mead",
             bounds=[SQ_RANGE, OMEGA_RANGE],
@@ -182,7 +198,7 @@ def fit_tilt_signal(run: Trajectory, oscillation: bool = True) -> tuple[float, f
         return sq, om
     _, sq0, _ = _grid_start(sq_grid, [None], t, y)
     res = minimize(
-        lambda z: _tilt_residual(z[0], None, t, y),
+        _memoised(lambda z: _tilt_residual(z[0], None, t, y)),
         [sq0],
         method="Nelder-Mead",
         bounds=[SQ_RANGE],
