@@ -133,22 +133,48 @@ def test_delay_margin_located_by_runs_where_the_simulators_fly_a_delay():
 
 
 @pytest.fixture(scope="module")
-def slow_report(tmp_path_factory):
+def slow_report(tmp_path_factory, quick_study):
     """``robustness --preset paper-slow --quick --models analytic`` in-process, once: its
-    JSON, text, recording and figure."""
+    JSON, text, recording and figure. The command's run is the session's quick study (the
+    contract's run, `quick_study`): the study's ``run`` is given it after checking that the
+    command asks it for that same run (quick, in this process, the same maneuvers)."""
     import contextlib
     import io
 
     from unicycle_mj.cli import main
+    from unicycle_mj.studies import STUDIES
+    from unicycle_mj.studies import robustness as study
+
+    contract = STUDIES["robustness"].quick_options
+    assert contract is not None and contract["presets"] == ("paper-slow",)
+    expected = study.check(None, jobs=contract["jobs"], models=contract["models"],
+                           presets=contract["presets"])
+    result = quick_study("robustness")
+    asked: list[bool] = []
+
+    def same(m):  # what the run flies (the command's spec also lists its --models; paths
+        # compare by identity, their repr by value)
+        spec = {k: v for k, v in m.spec.items() if k != "models"}
+        settings = {k: v for k, v in m.settings.items() if k in m.models}
+        return spec, m.models, repr(m.scenario), settings, m.controller
+
+    def run(maneuvers=None, quick=False, jobs=None, progress=None, models=None,
+            presets=study.PAPER_PRESETS):
+        asked.append(True)
+        assert quick is True and jobs == 1 and models is None
+        got = study.check(maneuvers, jobs=jobs, models=models, presets=presets)
+        assert [same(m) for m in got] == [same(m) for m in expected]
+        return result
 
     d = tmp_path_factory.mktemp("robustness")
     out, fig, js = d / "r.rrd", d / "r.png", d / "r.json"
     text = io.StringIO()
-    with contextlib.redirect_stdout(text):
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(text):
+        mp.setattr(study, "run", run)
         rc = main(["robustness", "--preset", "paper-slow", "--quick", "--models", "analytic",
                    "--jobs", "1", "--json", str(js), "--out", str(out), "--figure", str(fig),
                    "--quiet"])
-    assert rc == 0
+    assert rc == 0 and asked == [True]
     return json.loads(js.read_text()), text.getvalue(), out, fig
 
 

@@ -189,8 +189,9 @@ ROBUSTNESS = Study(
     "unicycle-robustness.rrd",
     scenarios=True,
     # the contract's quick run: one preset on the analytic model alone (MuJoCo's runs cost
-    # ~50 s a preset)
-    quick_options={"quick": True, "jobs": 1, "models": ("analytic",), "presets": ("paper-fast",)},
+    # ~50 s a preset); paper-slow, the cheaper (~4.7 s against paper-fast's ~7.0 s: its delay
+    # probes, flown by the Python loop, are fewer), and the run tests/test_robustness.py reads
+    quick_options={"quick": True, "jobs": 1, "models": ("analytic",), "presets": ("paper-slow",)},
     models=True,
     figure=True,
 )
