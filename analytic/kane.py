@@ -34,9 +34,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, wraps
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, Protocol, TypeVar
 
 import mpmath
 import numpy as np
@@ -60,6 +60,31 @@ LOCKED_TILT_BLOCK = (d.w1, d.w3, d.tilt)
 _SECONDS: dict[str, float] = {}
 
 
+T = TypeVar("T")
+T_co = TypeVar("T_co", covariant=True)
+
+
+class _PerModel(Protocol[T_co]):
+    """A cached Kane result of one model: ``locked`` False for the free slider, True locked."""
+
+    def __call__(self, locked: bool = False) -> T_co: ...
+
+
+def _cache_per_model(build: Callable[[bool], T]) -> _PerModel[T]:
+    """`functools.cache` keyed on the model alone (``locked``), however it is passed.
+
+    A plain cache keys ``f()``, ``f(False)`` and ``f(locked=False)`` apart, and the audit's
+    callers use all three, so the free model's linearisation was built twice.
+    """
+    cached = cache(build)
+
+    @wraps(build)
+    def per_model(locked: bool = False) -> T:
+        return cached(bool(locked))
+
+    return per_model
+
+
 @dataclass(frozen=True)
 class KaneEquations:
     """Kane's equations M(q) a = f(q, speeds, u) over the independent speeds, in plain symbols.
@@ -81,7 +106,7 @@ class KaneEquations:
     locked: bool
 
 
-@cache
+@_cache_per_model
 def kane_equations(locked: bool = False) -> KaneEquations:
     """Build the unicycle's equations with `KanesMethod` (about 1 s; cached)."""
     t0 = time.perf_counter()
@@ -254,7 +279,7 @@ def numeric_pseudo_accelerations(
 # --- (17)-(21): linearisation about straight rolling ----------------------------------------
 
 
-@cache
+@_cache_per_model
 def kane_linearisation(locked: bool = False) -> tuple[sp.Matrix, sp.Matrix]:
     """(A, B) about straight rolling along x0 at the pitch rate phi_dot_* (symbol
     `analytic.derivation.pitch_rate`), in the state of (19) (`analytic.derivation.LINEAR_STATE`;
@@ -310,14 +335,14 @@ def tilt_block(locked: bool = False) -> sp.Matrix:
     return a.extract(idx, idx)
 
 
-@cache
+@_cache_per_model
 def tilt_characteristic_polynomial(locked: bool = False) -> sp.Poly:
     """det(lam I - A_tilt) of Kane's tilt block, a polynomial in lam (`analytic.derivation.lam`)."""
     blk = tilt_block(locked)
     return sp.Poly(sp.expand((d.lam * sp.eye(blk.rows) - blk).det(method="berkowitz")), d.lam)
 
 
-@cache
+@_cache_per_model
 def kane_critical_pitch_rate(locked: bool = False) -> sp.Expr:
     """phi_dot_crit from Kane's linearisation: the positive phi_dot_* at which the tilt block's
     characteristic polynomial gains a second zero root (its lam^1 coefficient vanishes; the
@@ -345,7 +370,7 @@ def kane_critical_speed(p: Parameters = TABLE_1, locked: bool = False) -> float:
     return float((d.R * kane_critical_pitch_rate(locked)).subs(_values(p)))
 
 
-@cache
+@_cache_per_model
 def _numeric_tilt_block(locked: bool) -> Callable[..., object]:
     block: Callable[..., object] = sp.lambdify((*PARAMETER_SYMBOLS, d.pitch_rate),
                                                tilt_block(locked), "numpy")

@@ -88,6 +88,13 @@ def test_locked_kane_model_is_analytic_locked() -> None:
         assert ka == pytest.approx(ref, rel=1e-12, abs=1e-12)
 
 
+def test_each_model_is_built_once_however_locked_is_passed() -> None:
+    """The caches key on the model: f(), f(False) and f(locked=False) are one result."""
+    for f in (kane.kane_equations, kane.kane_linearisation, kane.kane_critical_pitch_rate):
+        assert f() is f(False) is f(locked=False)
+        assert f(True) is f(locked=True) is not f()
+
+
 def test_kane_linearisation_is_eqs_20_21() -> None:
     """(b) A and B of Kane's linearisation equal the printed (20)-(21) exactly, and the code."""
     a, b = kane.kane_linearisation()
