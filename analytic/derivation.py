@@ -146,7 +146,9 @@ def derived_pseudo_accelerations() -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     eqs = [sp.Eq(S.diff(a), f) for a, f in zip(PSEUDO_ACCELERATIONS, generalized_forces(),
                                                 strict=True)]
     sol = sp.solve(eqs, PSEUDO_ACCELERATIONS, dict=True)[0]
-    return tuple(sp.factor(sp.simplify(sol[a])) for a in PSEUDO_ACCELERATIONS)
+    # factor alone: it writes each rational function of the symbols and sin, cos, tan(tilt) in
+    # one form; a `simplify` before it (three times factor's cost) left that form unchanged.
+    return tuple(sp.factor(sol[a]) for a in PSEUDO_ACCELERATIONS)
 
 
 @cache
@@ -294,7 +296,9 @@ def derived_gains() -> dict[str, sp.Expr]:
     tgt = sp.Poly(target_polynomial(), lam)
     eqs = [sp.expand(a - b) for a, b in zip(cl.all_coeffs(), tgt.all_coeffs(), strict=True)]
     sol = sp.solve(eqs[1:], K_SYMBOLS, dict=True)[0]
-    return {n: sp.factor(sp.simplify(sol[k])) for n, k in zip(GAIN_NAMES, K_SYMBOLS, strict=True)}
+    # The gains are rational in the symbols, and factor writes a rational function in one form
+    # whatever form it is given: a `simplify` before it could not change the result.
+    return {n: sp.factor(sol[k]) for n, k in zip(GAIN_NAMES, K_SYMBOLS, strict=True)}
 
 
 def lambdas_from_roots(roots: list[complex] | tuple[float, ...]) -> dict[sp.Symbol, sp.Expr]:
