@@ -191,7 +191,7 @@ def kane_equations(locked: bool = False) -> KaneEquations:
     )
     eqs = KaneEquations(
         speeds=FREE_SPEEDS if not locked else LOCKED_SPEEDS,
-        mass_matrix=to_plain(mass_matrix).applyfunc(lambda e: sp.factor(sp.trigsimp(e))),
+        mass_matrix=to_plain(mass_matrix).applyfunc(_factored_mass_entry),
         forcing=to_plain(forcing),
         rates=rates,
         contact_rates=contact_rates,
@@ -216,36 +216,66 @@ def build_seconds() -> dict[str, float]:
 # --- (11): Kane against a given set of pseudo accelerations ---------------------------------
 
 _SIN_T, _COS_T, _SIN_P, _COS_P = sp.symbols("S_vartheta C_vartheta S_psi C_psi", real=True)
+_TRIG_SYMBOLS = {
+    sp.sin(d.tilt): _SIN_T,
+    sp.cos(d.tilt): _COS_T,
+    sp.sin(d.psi): _SIN_P,
+    sp.cos(d.psi): _COS_P,
+}
+
+
+def _in_sin_cos_symbols(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with tan -> sin/cos and sin, cos of tilt and yaw as the symbols S, C."""
+    e = sp.sympify(expr).replace(sp.tan, lambda z: sp.sin(z) / sp.cos(z))
+    return e.subs(_TRIG_SYMBOLS)
+
+
+def _pythagorean_remainder(poly: sp.Expr) -> sp.Expr:
+    """The expanded polynomial ``poly`` in S, C (and other symbols) reduced modulo
+    S^2 + C^2 - 1 for tilt and yaw: a Groebner basis (the two leading monomials S^2 are
+    coprime), so the remainder is zero exactly when ``poly`` vanishes identically, and it is
+    of degree at most 1 in each S."""
+    num = sp.expand(poly)
+    if num == 0:
+        return num
+    gens = [_SIN_T, _SIN_P, _COS_T, _COS_P]
+    others = sorted(num.free_symbols - set(gens), key=str)
+    _, rem = sp.reduced(
+        num, [_SIN_T**2 + _COS_T**2 - 1, _SIN_P**2 + _COS_P**2 - 1], *gens, *others, order="lex"
+    )
+    return rem
 
 
 def vanishes_identically(expr: sp.Expr) -> bool:
     """True if ``expr`` is identically zero as a function of its symbols.
 
     tan -> sin/cos; sin, cos of tilt and yaw become symbols S, C; the numerator over a common
-    denominator is expanded and reduced modulo S^2 + C^2 - 1 (a Groebner basis: the two leading
-    monomials are coprime), so a zero remainder is a proof. Much faster than `sp.simplify` on
-    these expressions (about 0.3 s per line of (11)).
+    denominator is expanded and reduced modulo S^2 + C^2 - 1 (`_pythagorean_remainder`), so a
+    zero remainder is a proof. Much faster than `sp.simplify` on these expressions (about
+    0.3 s per line of (11)).
     """
-    e = sp.sympify(expr).replace(sp.tan, lambda z: sp.sin(z) / sp.cos(z))
-    e = e.subs(
-        {
-            sp.sin(d.tilt): _SIN_T,
-            sp.cos(d.tilt): _COS_T,
-            sp.sin(d.psi): _SIN_P,
-            sp.cos(d.psi): _COS_P,
-        }
-    )
+    e = _in_sin_cos_symbols(expr)
     if e.has(sp.sin, sp.cos, sp.tan):
         raise ValueError(f"trigonometric functions of other arguments remain in {e}")
-    num = sp.expand(sp.fraction(sp.together(e))[0])
-    if num == 0:
-        return True
-    gens = [_SIN_T, _SIN_P, _COS_T, _COS_P]
-    others = sorted(num.free_symbols - set(gens), key=str)
-    _, rem = sp.reduced(
-        num, [_SIN_T**2 + _COS_T**2 - 1, _SIN_P**2 + _COS_P**2 - 1], *gens, *others, order="lex"
-    )
-    return bool(rem == 0)
+    return bool(_pythagorean_remainder(sp.fraction(sp.together(e))[0]) == 0)
+
+
+def _factored_mass_entry(expr: sp.Expr) -> sp.Expr:
+    """``factor(trigsimp(expr))`` for an entry of Kane's mass matrix, at a tenth of its cost.
+
+    The entries depend on the parameters and r alone (the inertia of (11) in F2), but sympy
+    writes them with sin and cos of tilt and yaw that cancel by S^2 + C^2 = 1. Numerator and
+    denominator reduced modulo those (`_pythagorean_remainder`) are then free of S and C, a
+    rational function of the other symbols, which factor writes in one form: the form
+    trigsimp's trig-free result factors to. An entry that keeps S or C after the reduction
+    goes the trigsimp way.
+    """
+    e = _in_sin_cos_symbols(expr)
+    if not e.has(sp.sin, sp.cos, sp.tan):
+        num, den = (_pythagorean_remainder(p) for p in sp.fraction(sp.together(e)))
+        if not (num.free_symbols | den.free_symbols) & set(_TRIG_SYMBOLS.values()):
+            return sp.factor(num / den)
+    return sp.factor(sp.trigsimp(expr))
 
 
 def residual_lines(accelerations: tuple[sp.Expr, ...], locked: bool = False) -> sp.Matrix:

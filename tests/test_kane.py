@@ -34,6 +34,19 @@ def test_vanishes_identically_proves_and_refutes() -> None:
     assert not kane.vanishes_identically(sp.sin(t) ** 2 - 1)
 
 
+def test_mass_entries_lose_the_sin_cos_that_cancel() -> None:
+    """A mass-matrix entry is factored free of sin, cos where S^2 + C^2 = 1 removes them, and
+    goes the trigsimp way where it does not."""
+    t, p = d.tilt, d.psi
+    one = (sp.sin(t) ** 2 + sp.cos(t) ** 2) * (sp.sin(p) ** 2 + sp.cos(p) ** 2)
+    entry = (4 * d.m * d.R**2 * one + 4 * d.m0 * d.r**2 * sp.cos(t) ** 2 * one
+             + 4 * d.m0 * d.r**2 * sp.sin(t) ** 2) / 4
+    assert kane._factored_mass_entry(entry) == d.m * d.R**2 + d.m0 * d.r**2
+    kept = d.m * sp.sin(t) * sp.tan(t) + d.m * sp.cos(t)
+    assert kane._factored_mass_entry(kept) == sp.factor(sp.trigsimp(kept))
+    assert kane._factored_mass_entry(kept).has(sp.cos)
+
+
 def test_mass_matrix_is_the_pseudo_velocity_inertia() -> None:
     """M over (w1, w2, w3, sigma_r): constant in the yaw, symmetric, positive definite."""
     mm = kane.kane_equations().mass_matrix
