@@ -50,14 +50,16 @@ def _samples(
         d.m0: TABLE_1.point_mass,
         d.g: TABLE_1.gravity,
     }
-    poles = -rng.uniform(0.5, 10.0, size=(n, 6))
-    coefficients = np.array([np.poly(p) for p in poles])  # once per pole set, not per Lambda_k
-    lam = {d.Lam[k]: np.array([_esym(c, k + 1) for c in coefficients]) for k in range(6)}
+    poles = -rng.uniform(0.5, 10.0, size=(n, 6))  # drawn always: the later draws follow it
+    lam: dict[sp.Symbol, np.ndarray] = {}
+    if any(sym in d.Lam for sym in symbols):  # only the gains (26) need the Lambda_k
+        coefficients = np.array([np.poly(p) for p in poles])  # once per pole set
+        lam = {d.Lam[k]: np.array([_esym(c, k + 1) for c in coefficients]) for k in range(6)}
     out = {}
     for sym in symbols:
         if sym in base:
             out[sym] = base[sym] * rng.uniform(0.5, 2.0, n)
-        elif sym in lam:
+        elif sym in d.Lam:
             out[sym] = lam[sym]
         elif sym in (d.tilt,):
             out[sym] = rng.uniform(-0.6, 0.6, n)
@@ -84,8 +86,7 @@ def residual(a: sp.Expr, b: sp.Expr, rng: np.random.Generator, n: int = N_SAMPLE
     syms = sorted(a.free_symbols | b.free_symbols, key=str)
     vals = _samples(syms, n, rng)
     args = [vals[s] for s in syms]
-    fa = sp.lambdify(syms, a, "numpy")(*args) * np.ones(n)
-    fb = sp.lambdify(syms, b, "numpy")(*args) * np.ones(n)
+    fa, fb = (f * np.ones(n) for f in sp.lambdify(syms, [a, b], "numpy")(*args))
     scale = np.maximum(np.abs(fa), np.abs(fb))
     rel = np.where(scale > 0, np.abs(fa - fb) / np.where(scale > 0, scale, 1.0), 0.0)
     return float(np.max(rel))

@@ -319,10 +319,16 @@ def derived_critical_pitch_rate() -> sp.Expr:
 
 
 def equivalent(a: sp.Expr, b: sp.Expr) -> bool:
-    """True if a - b is identically zero (tan -> sin/cos, cancel, then trigsimp if needed)."""
+    """True if a - b is identically zero (tan -> sin/cos, cancel, then trigsimp if needed).
+
+    cancel writes a rational function as p/q in lowest terms, so with no sin or cos left a
+    nonzero p is a proof that a != b; only trigonometric identities need the trigsimp.
+    """
     d = sp.sympify(a - b).replace(sp.tan, lambda z: sp.sin(z) / sp.cos(z))
     d = sp.cancel(sp.together(d))
-    return bool(d == 0 or sp.simplify(sp.trigsimp(d)) == 0)
+    if d == 0:
+        return True
+    return bool(d.has(sp.sin, sp.cos) and sp.simplify(sp.trigsimp(d)) == 0)
 
 
 # --- errata: printed vs derived ----------------------------------------------------------------

@@ -22,6 +22,17 @@ def assert_same(a: sp.Expr, b: sp.Expr) -> None:
     assert d.equivalent(a, b), sp.simplify(a - b)
 
 
+def test_equivalent_proves_and_refutes() -> None:
+    """Rational identities by cancel, trigonometric ones by trigsimp, and nonzero differences
+    of either kind refuted."""
+    t = d.tilt
+    assert d.equivalent((d.m**2 - d.R**2) / (d.m - d.R), d.m + d.R)
+    assert not d.equivalent(d.m / d.R, d.m / d.R + d.g * sp.Rational(1, 10**30))
+    assert d.equivalent(sp.tan(t) * sp.cos(t), sp.sin(t))
+    assert d.equivalent(sp.sin(t) ** 2 / (1 - sp.cos(t) ** 2), 1)
+    assert not d.equivalent(sp.sin(t) ** 2, 1 + sp.cos(t) ** 2)
+
+
 # --- (11) -------------------------------------------------------------------------------------
 
 
