@@ -20,6 +20,8 @@ from functools import cache
 
 import sympy as sp
 
+from analytic.symbolic import jacobian_at
+
 # --- public symbols (others substitute into these) -------------------------------------------
 m, R, m0, g = sp.symbols("m R m_0 g", positive=True)
 """Disc mass [kg], radius [m], point mass [kg], gravity [m/s^2]."""
@@ -239,8 +241,8 @@ def derived_linearisation() -> tuple[sp.Matrix, sp.Matrix]:
     """
     f = sp.Matrix(derived_nonlinear_path_system()).subs(kappa, 0)
     at = {x: 0 for x in LINEAR_STATE} | {u: 0}
-    A = f.jacobian(LINEAR_STATE).subs(at).applyfunc(sp.simplify)
-    B = f.diff(u).subs(at).applyfunc(sp.simplify)
+    A = jacobian_at(f, LINEAR_STATE, at).applyfunc(sp.simplify)
+    B = jacobian_at(f, (u,), at).applyfunc(sp.simplify)
     return A, B
 
 

@@ -46,6 +46,7 @@ from sympy.physics import mechanics as me
 from analytic import derivation as d
 from analytic.linear import stability_boundary
 from analytic.params import TABLE_1, Parameters
+from analytic.symbolic import jacobian_at
 
 PARAMETER_SYMBOLS = (d.m, d.R, d.m0, d.g)
 """(m, R, m0, g): disc mass [kg], radius [m], point mass [kg], gravity [m/s^2]."""
@@ -329,8 +330,8 @@ def kane_linearisation(locked: bool = False) -> tuple[sp.Matrix, sp.Matrix]:
     if forcing.subs(at).applyfunc(sp.simplify) != sp.zeros(*forcing.shape):
         raise AssertionError("straight rolling is not a steady motion of Kane's equations")
     m_inv = eqs.mass_matrix.subs(shift).subs(at).inv()
-    dyn_a = m_inv * _jacobian_at(forcing, state, at)
-    dyn_b = m_inv * _jacobian_at(forcing, (d.u,), at)
+    dyn_a = m_inv * jacobian_at(forcing, state, at)
+    dyn_b = m_inv * jacobian_at(forcing, (d.u,), at)
     rates = eqs.rates
     kin = {
         d.tilt: rates[d.tilt],
@@ -349,24 +350,11 @@ def kane_linearisation(locked: bool = False) -> tuple[sp.Matrix, sp.Matrix]:
         b[state.index(x), 0] = dyn_b[k, 0]
     for x in state:
         if x in kin:
-            row = _jacobian_at(sp.Matrix([kin[x]]).subs(shift), state, at)
+            row = jacobian_at(sp.Matrix([kin[x]]).subs(shift), state, at)
             a[state.index(x), :] = row
     out = a.applyfunc(sp.simplify), b.applyfunc(sp.simplify)
     _SECONDS[f"kane_linearisation(locked={locked})"] = time.perf_counter() - t0
     return out
-
-
-def _jacobian_at(
-    f: sp.Matrix, variables: tuple[sp.Symbol, ...], point: dict[sp.Symbol, int]
-) -> sp.Matrix:
-    """``f.jacobian(variables).subs(point)``, a column at a time: each variable's partial
-    derivative is taken once the other variables of ``point`` are put there, so sympy
-    differentiates the few terms that survive instead of all of Kane's forcing."""
-    columns = []
-    for x in variables:
-        rest = {y: v for y, v in point.items() if y != x}
-        columns.append(f.subs(rest).diff(x).subs(x, point[x]))
-    return sp.Matrix.hstack(*columns)
 
 
 def tilt_block(locked: bool = False) -> sp.Matrix:

@@ -11,6 +11,7 @@ from analytic import derivation as d
 from analytic import equations as eq
 from analytic import printed as pr
 from analytic.state import PathState, State
+from analytic.symbolic import jacobian_at
 
 P_SYM = SimpleNamespace(disc_mass=d.m, radius=d.R, point_mass=d.m0, gravity=d.g)
 X_SYM = State(d.w1, d.w2, d.w3, d.sigma_r, d.tilt, d.r, d.psi, d.phi, d.x_G, d.y_G)
@@ -31,6 +32,16 @@ def test_equivalent_proves_and_refutes() -> None:
     assert d.equivalent(sp.tan(t) * sp.cos(t), sp.sin(t))
     assert d.equivalent(sp.sin(t) ** 2 / (1 - sp.cos(t) ** 2), 1)
     assert not d.equivalent(sp.sin(t) ** 2, 1 + sp.cos(t) ** 2)
+
+
+def test_jacobian_at_a_point_is_the_jacobian_there() -> None:
+    """Column by column, each derivative after the other variables are put at the point: the
+    Jacobian there, the same expressions."""
+    t, r, w = d.tilt, d.r, d.w1
+    f = sp.Matrix([sp.sin(t) * r + t**2 * w + d.m * r * w, sp.cos(t) * w / (1 + r) + d.g * t])
+    point = {t: 0, r: 1, w: 0}
+    assert jacobian_at(f, (t, r, w), point) == f.jacobian((t, r, w)).subs(point)
+    assert jacobian_at(f, (t, r, w), point) == sp.Matrix([[1, 0, d.m], [d.g, 0, sp.Rational(1, 2)]])
 
 
 # --- (11) -------------------------------------------------------------------------------------

@@ -108,16 +108,6 @@ def test_each_model_is_built_once_however_locked_is_passed() -> None:
         assert f(True) is f(locked=True) is not f()
 
 
-def test_jacobian_at_a_point_is_the_jacobian_there() -> None:
-    """Column by column, each derivative after the other variables are put at the point: the
-    Jacobian there, the same expressions."""
-    t, r, w = d.tilt, d.r, d.w1
-    f = sp.Matrix([sp.sin(t) * r + t**2 * w + d.m * r * w, sp.cos(t) * w / (1 + r) + d.g * t])
-    point = {t: 0, r: 1, w: 0}
-    assert kane._jacobian_at(f, (t, r, w), point) == f.jacobian((t, r, w)).subs(point)
-    assert kane._jacobian_at(f, (t, r, w), point) == sp.Matrix([[1, 0, d.m], [d.g, 0, sp.Rational(1, 2)]])
-
-
 def test_kane_linearisation_is_eqs_20_21() -> None:
     """(b) A and B of Kane's linearisation equal the printed (20)-(21) exactly, and the code."""
     a, b = kane.kane_linearisation()
