@@ -405,7 +405,7 @@ NOTES: tuple[str, ...] = (
 
 
 def __getattr__(name: str) -> object:
-    """Lazy module attribute ERRATA (building it runs the derivation, about 2 s)."""
+    """Lazy module attribute ERRATA (building it runs the derivation, about 0.6 s)."""
     if name == "ERRATA":
         return list(errata())
     raise AttributeError(name)

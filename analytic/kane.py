@@ -109,7 +109,7 @@ class KaneEquations:
 
 @_cache_per_model
 def kane_equations(locked: bool = False) -> KaneEquations:
-    """Build the unicycle's equations with `KanesMethod` (about 1 s; cached)."""
+    """Build the unicycle's equations with `KanesMethod` (about 0.4 s; cached)."""
     t0 = time.perf_counter()
     m, R, m0, g, u = d.m, d.R, d.m0, d.g, d.u
     ds = me.dynamicsymbols
@@ -233,7 +233,7 @@ def _in_sin_cos_symbols(expr: sp.Expr) -> sp.Expr:
 
 def _pythagorean_remainder(poly: sp.Expr) -> sp.Expr:
     """The expanded polynomial ``poly`` in S, C (and other symbols) reduced modulo
-    S^2 + C^2 - 1 for tilt and yaw: a Groebner basis (the two leading monomials S^2 are
+    S^2 + C^2 - 1 for tilt and yaw: a Groebner basis (the leading monomials, the two S^2, are
     coprime), so the remainder is zero exactly when ``poly`` vanishes identically, and it is
     of degree at most 1 in each S."""
     num = sp.expand(poly)
