@@ -20,7 +20,7 @@ from functools import cache
 
 import sympy as sp
 
-from analytic.symbolic import jacobian_at
+from analytic.symbolic import fixed_sympy_random, jacobian_at
 
 # --- public symbols (others substitute into these) -------------------------------------------
 m, R, m0, g = sp.symbols("m R m_0 g", positive=True)
@@ -150,7 +150,8 @@ def derived_pseudo_accelerations() -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     sol = sp.solve(eqs, PSEUDO_ACCELERATIONS, dict=True)[0]
     # factor alone: it writes each rational function of the symbols and sin, cos, tan(tilt) in
     # one form; a `simplify` before it (three times factor's cost) left that form unchanged.
-    return tuple(sp.factor(sol[a]) for a in PSEUDO_ACCELERATIONS)
+    with fixed_sympy_random():
+        return tuple(sp.factor(sol[a]) for a in PSEUDO_ACCELERATIONS)
 
 
 @cache
@@ -300,7 +301,8 @@ def derived_gains() -> dict[str, sp.Expr]:
     sol = sp.solve(eqs[1:], K_SYMBOLS, dict=True)[0]
     # The gains are rational in the symbols, and factor writes a rational function in one form
     # whatever form it is given: a `simplify` before it could not change the result.
-    return {n: sp.factor(sol[k]) for n, k in zip(GAIN_NAMES, K_SYMBOLS, strict=True)}
+    with fixed_sympy_random():
+        return {n: sp.factor(sol[k]) for n, k in zip(GAIN_NAMES, K_SYMBOLS, strict=True)}
 
 
 def lambdas_from_roots(roots: list[complex] | tuple[float, ...]) -> dict[sp.Symbol, sp.Expr]:

@@ -11,7 +11,7 @@ from analytic import derivation as d
 from analytic import equations as eq
 from analytic import printed as pr
 from analytic.state import PathState, State
-from analytic.symbolic import jacobian_at
+from analytic.symbolic import fixed_sympy_random, jacobian_at
 
 P_SYM = SimpleNamespace(disc_mass=d.m, radius=d.R, point_mass=d.m0, gravity=d.g)
 X_SYM = State(d.w1, d.w2, d.w3, d.sigma_r, d.tilt, d.r, d.psi, d.phi, d.x_G, d.y_G)
@@ -42,6 +42,22 @@ def test_jacobian_at_a_point_is_the_jacobian_there() -> None:
     point = {t: 0, r: 1, w: 0}
     assert jacobian_at(f, (t, r, w), point) == f.jacobian((t, r, w)).subs(point)
     assert jacobian_at(f, (t, r, w), point) == sp.Matrix([[1, 0, d.m], [d.g, 0, sp.Rational(1, 2)]])
+
+
+def test_fixed_sympy_random_repeats_its_draws_and_restores_the_generator() -> None:
+    """The same draws in every block (so multivariate factor tries the same points on every
+    run), and sympy's generator left as it was found."""
+    from sympy.core import random as sympy_random
+
+    before = sympy_random.rng.getstate()
+    draws = []
+    for _ in range(2):
+        with fixed_sympy_random():
+            draws.append([sympy_random.randint(-(10**9), 10**9) for _ in range(3)])
+    assert draws[0] == draws[1]
+    assert sympy_random.rng.getstate() == before
+    with fixed_sympy_random(1):
+        assert [sympy_random.randint(-(10**9), 10**9) for _ in range(3)] != draws[0]
 
 
 # --- (11) -------------------------------------------------------------------------------------
