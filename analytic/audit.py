@@ -21,6 +21,7 @@ from analytic import equations, kane, linear, locked, printed
 from analytic.gains import closed_form
 from analytic.params import TABLE_1, ExactParameters
 from analytic.state import PathState, State
+from analytic.symbolic import fixed_sympy_random
 
 N_SAMPLES = 200
 CODE_TOLERANCE = 1e-9  # relative; the code rows are exact up to rounding
@@ -332,9 +333,15 @@ def _locked_kane_row(rng: np.random.Generator) -> AuditRow:
 
 
 def audit_rows(seed: int = 0) -> list[AuditRow]:
-    """All rows: printed vs derived, code vs derived, then Kane vs Gibbs-Appell."""
+    """All rows: printed vs derived, code vs derived, then Kane vs Gibbs-Appell.
+
+    sympy's own random choices (the evaluation points of multivariate factor, inside
+    simplify and trigsimp too) come from a fixed seed (`fixed_sympy_random`), so that every
+    run does the same symbolic work and costs the same.
+    """
     rng = np.random.default_rng(seed)
-    return paper_rows(rng) + code_rows(rng) + kane_rows(rng)
+    with fixed_sympy_random():
+        return paper_rows(rng) + code_rows(rng) + kane_rows(rng)
 
 
 NOTES: tuple[str, ...] = (
