@@ -20,6 +20,8 @@ from functools import cache
 
 import sympy as sp
 
+from analytic.symbolic import fixed_sympy_random, jacobian_at
+
 # --- public symbols (others substitute into these) -------------------------------------------
 m, R, m0, g = sp.symbols("m R m_0 g", positive=True)
 """Disc mass [kg], radius [m], point mass [kg], gravity [m/s^2]."""
@@ -146,7 +148,10 @@ def derived_pseudo_accelerations() -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     eqs = [sp.Eq(S.diff(a), f) for a, f in zip(PSEUDO_ACCELERATIONS, generalized_forces(),
                                                 strict=True)]
     sol = sp.solve(eqs, PSEUDO_ACCELERATIONS, dict=True)[0]
-    return tuple(sp.factor(sp.simplify(sol[a])) for a in PSEUDO_ACCELERATIONS)
+    # factor alone: it writes each rational function of the symbols and sin, cos, tan(tilt) in
+    # one form; a `simplify` before it (three times factor's cost) left that form unchanged.
+    with fixed_sympy_random():
+        return tuple(sp.factor(sol[a]) for a in PSEUDO_ACCELERATIONS)
 
 
 @cache
@@ -237,8 +242,8 @@ def derived_linearisation() -> tuple[sp.Matrix, sp.Matrix]:
     """
     f = sp.Matrix(derived_nonlinear_path_system()).subs(kappa, 0)
     at = {x: 0 for x in LINEAR_STATE} | {u: 0}
-    A = f.jacobian(LINEAR_STATE).subs(at).applyfunc(sp.simplify)
-    B = f.diff(u).subs(at).applyfunc(sp.simplify)
+    A = jacobian_at(f, LINEAR_STATE, at).applyfunc(sp.simplify)
+    B = jacobian_at(f, (u,), at).applyfunc(sp.simplify)
     return A, B
 
 
@@ -294,7 +299,10 @@ def derived_gains() -> dict[str, sp.Expr]:
     tgt = sp.Poly(target_polynomial(), lam)
     eqs = [sp.expand(a - b) for a, b in zip(cl.all_coeffs(), tgt.all_coeffs(), strict=True)]
     sol = sp.solve(eqs[1:], K_SYMBOLS, dict=True)[0]
-    return {n: sp.factor(sp.simplify(sol[k])) for n, k in zip(GAIN_NAMES, K_SYMBOLS, strict=True)}
+    # The gains are rational in the symbols, and factor writes a rational function in one form
+    # whatever form it is given: a `simplify` before it could not change the result.
+    with fixed_sympy_random():
+        return {n: sp.factor(sol[k]) for n, k in zip(GAIN_NAMES, K_SYMBOLS, strict=True)}
 
 
 def lambdas_from_roots(roots: list[complex] | tuple[float, ...]) -> dict[sp.Symbol, sp.Expr]:
@@ -315,10 +323,16 @@ def derived_critical_pitch_rate() -> sp.Expr:
 
 
 def equivalent(a: sp.Expr, b: sp.Expr) -> bool:
-    """True if a - b is identically zero (tan -> sin/cos, cancel, then trigsimp if needed)."""
+    """True if a - b is identically zero (tan -> sin/cos, cancel, then trigsimp if needed).
+
+    cancel writes a rational function as p/q in lowest terms, so with no sin or cos left a
+    nonzero p is a proof that a != b; only trigonometric identities need the trigsimp.
+    """
     d = sp.sympify(a - b).replace(sp.tan, lambda z: sp.sin(z) / sp.cos(z))
     d = sp.cancel(sp.together(d))
-    return bool(d == 0 or sp.simplify(sp.trigsimp(d)) == 0)
+    if d == 0:
+        return True
+    return bool(d.has(sp.sin, sp.cos) and sp.simplify(sp.trigsimp(d)) == 0)
 
 
 # --- errata: printed vs derived ----------------------------------------------------------------
@@ -393,7 +407,7 @@ NOTES: tuple[str, ...] = (
 
 
 def __getattr__(name: str) -> object:
-    """Lazy module attribute ERRATA (building it runs the derivation, about 2 s)."""
+    """Lazy module attribute ERRATA (building it runs the derivation, about 0.6 s)."""
     if name == "ERRATA":
         return list(errata())
     raise AttributeError(name)

@@ -34,9 +34,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, wraps
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, Protocol, TypeVar
 
 import mpmath
 import numpy as np
@@ -46,6 +46,7 @@ from sympy.physics import mechanics as me
 from analytic import derivation as d
 from analytic.linear import stability_boundary
 from analytic.params import TABLE_1, Parameters
+from analytic.symbolic import jacobian_at
 
 PARAMETER_SYMBOLS = (d.m, d.R, d.m0, d.g)
 """(m, R, m0, g): disc mass [kg], radius [m], point mass [kg], gravity [m/s^2]."""
@@ -58,6 +59,31 @@ LOCKED_TILT_BLOCK = (d.w1, d.w3, d.tilt)
 """The u = 0 tilt dynamics of straight rolling; the other states only integrate them."""
 
 _SECONDS: dict[str, float] = {}
+
+
+T = TypeVar("T")
+T_co = TypeVar("T_co", covariant=True)
+
+
+class _PerModel(Protocol[T_co]):
+    """A cached Kane result of one model: ``locked`` False for the free slider, True locked."""
+
+    def __call__(self, locked: bool = False) -> T_co: ...
+
+
+def _cache_per_model(build: Callable[[bool], T]) -> _PerModel[T]:
+    """`functools.cache` keyed on the model alone (``locked``), however it is passed.
+
+    A plain cache keys ``f()``, ``f(False)`` and ``f(locked=False)`` apart, and the audit's
+    callers use all three, so the free model's linearisation was built twice.
+    """
+    cached = cache(build)
+
+    @wraps(build)
+    def per_model(locked: bool = False) -> T:
+        return cached(bool(locked))
+
+    return per_model
 
 
 @dataclass(frozen=True)
@@ -81,9 +107,9 @@ class KaneEquations:
     locked: bool
 
 
-@cache
+@_cache_per_model
 def kane_equations(locked: bool = False) -> KaneEquations:
-    """Build the unicycle's equations with `KanesMethod` (about 1 s; cached)."""
+    """Build the unicycle's equations with `KanesMethod` (about 0.4 s; cached)."""
     t0 = time.perf_counter()
     m, R, m0, g, u = d.m, d.R, d.m0, d.g, d.u
     ds = me.dynamicsymbols
@@ -166,7 +192,7 @@ def kane_equations(locked: bool = False) -> KaneEquations:
     )
     eqs = KaneEquations(
         speeds=FREE_SPEEDS if not locked else LOCKED_SPEEDS,
-        mass_matrix=to_plain(mass_matrix).applyfunc(lambda e: sp.factor(sp.trigsimp(e))),
+        mass_matrix=to_plain(mass_matrix).applyfunc(_factored_mass_entry),
         forcing=to_plain(forcing),
         rates=rates,
         contact_rates=contact_rates,
@@ -191,36 +217,66 @@ def build_seconds() -> dict[str, float]:
 # --- (11): Kane against a given set of pseudo accelerations ---------------------------------
 
 _SIN_T, _COS_T, _SIN_P, _COS_P = sp.symbols("S_vartheta C_vartheta S_psi C_psi", real=True)
+_TRIG_SYMBOLS = {
+    sp.sin(d.tilt): _SIN_T,
+    sp.cos(d.tilt): _COS_T,
+    sp.sin(d.psi): _SIN_P,
+    sp.cos(d.psi): _COS_P,
+}
+
+
+def _in_sin_cos_symbols(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with tan -> sin/cos and sin, cos of tilt and yaw as the symbols S, C."""
+    e = sp.sympify(expr).replace(sp.tan, lambda z: sp.sin(z) / sp.cos(z))
+    return e.subs(_TRIG_SYMBOLS)
+
+
+def _pythagorean_remainder(poly: sp.Expr) -> sp.Expr:
+    """The expanded polynomial ``poly`` in S, C (and other symbols) reduced modulo
+    S^2 + C^2 - 1 for tilt and yaw: a Groebner basis (the leading monomials, the two S^2, are
+    coprime), so the remainder is zero exactly when ``poly`` vanishes identically, and it is
+    of degree at most 1 in each S."""
+    num = sp.expand(poly)
+    if num == 0:
+        return num
+    gens = [_SIN_T, _SIN_P, _COS_T, _COS_P]
+    others = sorted(num.free_symbols - set(gens), key=str)
+    _, rem = sp.reduced(
+        num, [_SIN_T**2 + _COS_T**2 - 1, _SIN_P**2 + _COS_P**2 - 1], *gens, *others, order="lex"
+    )
+    return rem
 
 
 def vanishes_identically(expr: sp.Expr) -> bool:
     """True if ``expr`` is identically zero as a function of its symbols.
 
     tan -> sin/cos; sin, cos of tilt and yaw become symbols S, C; the numerator over a common
-    denominator is expanded and reduced modulo S^2 + C^2 - 1 (a Groebner basis: the two leading
-    monomials are coprime), so a zero remainder is a proof. Much faster than `sp.simplify` on
-    these expressions (about 0.3 s per line of (11)).
+    denominator is expanded and reduced modulo S^2 + C^2 - 1 (`_pythagorean_remainder`), so a
+    zero remainder is a proof. Much faster than `sp.simplify` on these expressions (about
+    0.3 s per line of (11)).
     """
-    e = sp.sympify(expr).replace(sp.tan, lambda z: sp.sin(z) / sp.cos(z))
-    e = e.subs(
-        {
-            sp.sin(d.tilt): _SIN_T,
-            sp.cos(d.tilt): _COS_T,
-            sp.sin(d.psi): _SIN_P,
-            sp.cos(d.psi): _COS_P,
-        }
-    )
+    e = _in_sin_cos_symbols(expr)
     if e.has(sp.sin, sp.cos, sp.tan):
         raise ValueError(f"trigonometric functions of other arguments remain in {e}")
-    num = sp.expand(sp.fraction(sp.together(e))[0])
-    if num == 0:
-        return True
-    gens = [_SIN_T, _SIN_P, _COS_T, _COS_P]
-    others = sorted(num.free_symbols - set(gens), key=str)
-    _, rem = sp.reduced(
-        num, [_SIN_T**2 + _COS_T**2 - 1, _SIN_P**2 + _COS_P**2 - 1], *gens, *others, order="lex"
-    )
-    return bool(rem == 0)
+    return bool(_pythagorean_remainder(sp.fraction(sp.together(e))[0]) == 0)
+
+
+def _factored_mass_entry(expr: sp.Expr) -> sp.Expr:
+    """``factor(trigsimp(expr))`` for an entry of Kane's mass matrix, at a tenth of its cost.
+
+    The entries depend on the parameters and r alone (the inertia of (11) in F2), but sympy
+    writes them with sin and cos of tilt and yaw that cancel by S^2 + C^2 = 1. Numerator and
+    denominator reduced modulo those (`_pythagorean_remainder`) are then free of S and C, a
+    rational function of the other symbols, which factor writes in one form: the form
+    trigsimp's trig-free result factors to. An entry that keeps S or C after the reduction
+    goes the trigsimp way.
+    """
+    e = _in_sin_cos_symbols(expr)
+    if not e.has(sp.sin, sp.cos, sp.tan):
+        num, den = (_pythagorean_remainder(p) for p in sp.fraction(sp.together(e)))
+        if not (num.free_symbols | den.free_symbols) & set(_TRIG_SYMBOLS.values()):
+            return sp.factor(num / den)
+    return sp.factor(sp.trigsimp(expr))
 
 
 def residual_lines(accelerations: tuple[sp.Expr, ...], locked: bool = False) -> sp.Matrix:
@@ -254,7 +310,7 @@ def numeric_pseudo_accelerations(
 # --- (17)-(21): linearisation about straight rolling ----------------------------------------
 
 
-@cache
+@_cache_per_model
 def kane_linearisation(locked: bool = False) -> tuple[sp.Matrix, sp.Matrix]:
     """(A, B) about straight rolling along x0 at the pitch rate phi_dot_* (symbol
     `analytic.derivation.pitch_rate`), in the state of (19) (`analytic.derivation.LINEAR_STATE`;
@@ -274,8 +330,8 @@ def kane_linearisation(locked: bool = False) -> tuple[sp.Matrix, sp.Matrix]:
     if forcing.subs(at).applyfunc(sp.simplify) != sp.zeros(*forcing.shape):
         raise AssertionError("straight rolling is not a steady motion of Kane's equations")
     m_inv = eqs.mass_matrix.subs(shift).subs(at).inv()
-    dyn_a = m_inv * forcing.jacobian(state).subs(at)
-    dyn_b = m_inv * forcing.diff(d.u).subs(at)
+    dyn_a = m_inv * jacobian_at(forcing, state, at)
+    dyn_b = m_inv * jacobian_at(forcing, (d.u,), at)
     rates = eqs.rates
     kin = {
         d.tilt: rates[d.tilt],
@@ -294,7 +350,7 @@ def kane_linearisation(locked: bool = False) -> tuple[sp.Matrix, sp.Matrix]:
         b[state.index(x), 0] = dyn_b[k, 0]
     for x in state:
         if x in kin:
-            row = sp.Matrix([kin[x]]).subs(shift).jacobian(state).subs(at)
+            row = jacobian_at(sp.Matrix([kin[x]]).subs(shift), state, at)
             a[state.index(x), :] = row
     out = a.applyfunc(sp.simplify), b.applyfunc(sp.simplify)
     _SECONDS[f"kane_linearisation(locked={locked})"] = time.perf_counter() - t0
@@ -310,14 +366,14 @@ def tilt_block(locked: bool = False) -> sp.Matrix:
     return a.extract(idx, idx)
 
 
-@cache
+@_cache_per_model
 def tilt_characteristic_polynomial(locked: bool = False) -> sp.Poly:
     """det(lam I - A_tilt) of Kane's tilt block, a polynomial in lam (`analytic.derivation.lam`)."""
     blk = tilt_block(locked)
     return sp.Poly(sp.expand((d.lam * sp.eye(blk.rows) - blk).det(method="berkowitz")), d.lam)
 
 
-@cache
+@_cache_per_model
 def kane_critical_pitch_rate(locked: bool = False) -> sp.Expr:
     """phi_dot_crit from Kane's linearisation: the positive phi_dot_* at which the tilt block's
     characteristic polynomial gains a second zero root (its lam^1 coefficient vanishes; the
@@ -345,7 +401,7 @@ def kane_critical_speed(p: Parameters = TABLE_1, locked: bool = False) -> float:
     return float((d.R * kane_critical_pitch_rate(locked)).subs(_values(p)))
 
 
-@cache
+@_cache_per_model
 def _numeric_tilt_block(locked: bool) -> Callable[..., object]:
     block: Callable[..., object] = sp.lambdify((*PARAMETER_SYMBOLS, d.pitch_rate),
                                                tilt_block(locked), "numpy")
