@@ -212,4 +212,5 @@ def test_the_viewer_idles_while_it_serves(tmp_path):
         after = server.cpu_times()
         assert viewer.running()
     busy = (after.user + after.system) - (before.user + before.system)
+    print(f"the viewer used {busy:.2f} s of CPU in {sleep:g} s of serving")
     assert busy < 0.2 * sleep, f"the server used {busy:.2f} s of CPU in {sleep:g} s of idling"
