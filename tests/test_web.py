@@ -174,6 +174,11 @@ def test_url_and_tunnel():
     assert a.url == "http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9876%2Fproxy"
     assert a.grpc_url == "rerun+http://127.0.0.1:9876/proxy"
     assert a.tunnel("ana", "lab") == "ssh -N -L 9090:127.0.0.1:9090 -L 9876:127.0.0.1:9876 ana@lab"
+    # bound to every interface: browsers elsewhere get the host name, this process loopback
+    everywhere, v6 = WebAddress("0.0.0.0", 9090, 9876), WebAddress("::", 9090, 9876)
+    assert everywhere.local_grpc_url == "rerun+http://127.0.0.1:9876/proxy"
+    assert v6.local_grpc_url == "rerun+http://[::1]:9876/proxy"
+    assert everywhere.grpc_url == f"rerun+http://{socket.gethostname()}:9876/proxy"
 
 
 def test_missing_recording_fails_clearly(tmp_path):

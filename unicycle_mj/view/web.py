@@ -8,8 +8,8 @@ It runs a gRPC server (``rerun+http://HOST:GRPC_PORT/proxy``, which native viewe
 to as well) and hosts the web viewer over HTTP (``http://HOST:WEB_PORT``), both bound to HOST,
 127.0.0.1 by default. This process then sends the file to the server as the SDK logs, over gRPC:
 given the file on its command line instead, the binary (rerun 0.41) keeps a thread at 100 % of
-a core for as long as it serves, polling the finished file's channel. The page's ``?url=`` names the gRPC server, so the
-browser needs both ports: ``ssh -N -L WEB_PORT:127.0.0.1:WEB_PORT -L GRPC_PORT:127.0.0.1:GRPC_PORT``.
+a core for as long as it serves, polling the finished file's channel. The page's ``?url=``
+names the gRPC server, so the browser needs both ports: ``ssh -N -L WEB_PORT:127.0.0.1:WEB_PORT -L GRPC_PORT:127.0.0.1:GRPC_PORT``.
 (rerun-sdk 0.41's ``rr.serve_web_viewer`` takes no bind address and listens on 0.0.0.0.)
 
 The gRPC server answers browsers only from localhost and rerun.io origins by default; on a
@@ -76,7 +76,15 @@ class WebAddress:
 
     @property
     def grpc_url(self) -> str:
-        return f"rerun+http://{self.url_host}:{self.grpc_port}/proxy"
+        return self._grpc_url(self.url_host)
+
+    @property
+    def local_grpc_url(self) -> str:
+        """`grpc_url` as this machine reaches it (the address `local_host`)."""
+        return self._grpc_url(_bracketed(self.local_host))
+
+    def _grpc_url(self, host: str) -> str:
+        return f"rerun+http://{host}:{self.grpc_port}/proxy"
 
     @property
     def url(self) -> str:
@@ -241,11 +249,10 @@ class WebViewer:
         recordings, blueprints = reader.recordings(), reader.blueprints()
         if not recordings:
             raise RerunError(f"recording {str(self.rrd)!r} holds no recording")
-        url = f"rerun+http://{_bracketed(self.address.local_host)}:{self.address.grpc_port}/proxy"
         for entry in recordings:
             rec = rr.RecordingStream(entry.application_id, recording_id=entry.recording_id,
                                      send_properties=False)
-            rec.connect_grpc(url)
+            rec.connect_grpc(self.address.local_grpc_url)
             rr.send_chunks(reader.store(store=entry), recording=rec)
             for bp_entry in (b for b in blueprints if b.application_id == entry.application_id):
                 # the SDK's own route for a blueprint (rr.send_blueprint builds it from
