@@ -81,7 +81,7 @@ def test_format_and_log(report, tmp_path):
     assert "/stability/summary" in data
 
 
-def test_tilt_fit_computes_each_point_once():
+def test_tilt_fit_computes_each_point_once(monkeypatch):
     """`fit_tilt_signal`'s Nelder-Mead, short of its tolerances on samples with a mode outside
     its model, evaluates its collapsed simplex again until maxiter (~15,000 evaluations): the
     memo computes each point once (the same deterministic residual, so the same fit)."""
@@ -101,8 +101,6 @@ def test_tilt_fit_computes_each_point_once():
         points.append((a, w))
         return residual(a, w, *rest)
 
-    monkeypatch_fit = pytest.MonkeyPatch()
-    with monkeypatch_fit.context() as mp:
-        mp.setattr(identify, "_tilt_residual", counted)
-        assert identify.fit_tilt_signal(run) == pytest.approx((sq, om), rel=1e-3)
+    monkeypatch.setattr(identify, "_tilt_residual", counted)
+    assert identify.fit_tilt_signal(run) == pytest.approx((sq, om), rel=1e-3)
     assert 100 < len(points) == len(set(points))  # each point computed once
