@@ -24,6 +24,7 @@ from unicycle_mj.registry import (
     Param,
     Registry,
     bind,
+    entry_points_of,
 )
 
 PLUGIN = '''
@@ -253,6 +254,28 @@ def test_the_registry_type():
         reg.lookup("five")
     del reg["three"]
     assert list(reg) == []
+
+
+def test_the_registries_share_one_read_of_the_entry_points(monkeypatch, plugin_site):
+    import importlib.metadata
+
+    reads = []
+
+    def counted(**params):
+        reads.append(params)
+        return real(**params)
+
+    real = importlib.metadata.entry_points
+    monkeypatch.setattr(importlib.metadata, "entry_points", counted)
+    monkeypatch.setattr("unicycle_mj.registry._ENTRY_POINTS", [])
+    builtin = {ep.name for ep in entry_points_of("unicycle_mj.paths")}
+    assert builtin and "tilted_line" not in builtin
+    assert {ep.group for ep in entry_points_of("unicycle_mj.simulators")} == {
+        "unicycle_mj.simulators"}
+    assert len(reads) == 1  # the second group from the same read
+    monkeypatch.syspath_prepend(str(plugin_site))  # a plugin's folder: read anew
+    assert {ep.name for ep in entry_points_of("unicycle_mj.paths")} == builtin | {"tilted_line"}
+    assert len(reads) == 2
 
 
 def test_bind_checks_keys_and_types():

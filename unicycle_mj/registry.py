@@ -483,9 +483,7 @@ class Registry(MutableMapping[str, T]):
             return self._entries
 
     def _load(self) -> None:
-        from importlib.metadata import entry_points
-
-        eps = list(entry_points(group=self.group))
+        eps = list(entry_points_of(self.group))
         if not any(_dist_name(ep) == PROJECT for ep in eps):
             raise NotInstalledError(_not_installed(self.group))
         eps.sort(key=lambda ep: _dist_name(ep) != PROJECT)  # the built-ins first
@@ -622,6 +620,24 @@ def _dist_name(ep: Any) -> str | None:
 
 
 _DIST_NAMES: dict[str, str | None] = {}
+
+
+def entry_points_of(group: str) -> list[Any]:
+    """The entry points of ``group`` among the distributions on ``sys.path``.
+
+    Every ``importlib.metadata.entry_points`` call reads the entry points of every installed
+    distribution (~130 here, ~9 ms); the registries of one command share one read, made anew
+    whenever ``sys.path`` differs (a plugin folder put on it)."""
+    from importlib.metadata import entry_points
+
+    key = tuple(sys.path)
+    if not _ENTRY_POINTS or _ENTRY_POINTS[0][0] != key:
+        _ENTRY_POINTS[:] = [(key, entry_points())]
+    return list(_ENTRY_POINTS[0][1].select(group=group))
+
+
+_ENTRY_POINTS: list[tuple[tuple[str, ...], Any]] = []
+"""The last read of every entry point (`entry_points_of`), with the sys.path it was read on."""
 
 
 def _not_installed(group: str) -> str:
