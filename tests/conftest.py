@@ -7,8 +7,12 @@ from typing import Any
 
 import pytest
 
-from analytic.params import TABLE_1
-from helpers import need
+from unicycle_mj.lifetime import process_defaults
+
+process_defaults()  # the commands' environment, before numpy loads, for the tests' processes too
+
+from analytic.params import TABLE_1  # noqa: E402
+from helpers import need  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

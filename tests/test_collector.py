@@ -1,5 +1,6 @@
-"""The garbage collector while a command imports (`unicycle_mj.lifetime.imports_uncollected`):
-paused, then everything made frozen, only in a process the command owns."""
+"""A command's process: its garbage collector while it imports
+(`unicycle_mj.lifetime.imports_uncollected`: paused, then everything made frozen, only in a
+process the command owns) and the environment it starts with (`process_defaults`)."""
 
 import subprocess
 import sys
@@ -44,3 +45,17 @@ def test_the_command_line_entry_owns_its_collector():
 
     assert main(["scenarios"]) == 0
     assert lifetime._OWN_COLLECTOR == [False]
+
+
+def test_the_console_script_sets_its_environment_defaults_before_numpy_loads():
+    """`unicycle_mj.lifetime.PROCESS_DEFAULTS` where the user set nothing, the user's value
+    where they did, in place before the command imports numpy (which reads them on load)."""
+    import os
+
+    code = ("import os, sys; import unicycle_mj.cli as cli; "
+            "cli.main = lambda: print(os.environ['OPENBLAS_NUM_THREADS'], "
+            "os.environ['MUJOCO_GL'], 'numpy' in sys.modules) or 3; cli.entry()")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env["MUJOCO_GL"] = "egl"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert (r.returncode, r.stdout.split()) == (3, ["1", "egl", "False"])

@@ -157,6 +157,29 @@ def pool_context() -> multiprocessing.context.BaseContext | None:
 _OWN_COLLECTOR = [False]
 
 
+PROCESS_DEFAULTS = {
+    "MUJOCO_GL": "disable",
+    "OPENBLAS_NUM_THREADS": "1",
+}
+"""The environment a process of the project's starts with where the user has not set it
+(`process_defaults`).
+
+``MUJOCO_GL``: no command renders with MuJoCo (pictures come from the Rerun viewer), and
+``import mujoco`` then skips loading GLFW (~0.06-0.1 s of every start).
+``OPENBLAS_NUM_THREADS``: the project's matrices are at most 10 x 10 (gains, linearisations),
+which a second BLAS thread never speeds up, while the threads that numpy's and scipy's two
+OpenBLAS copies start on import spin on the other cores: ~0.15-0.2 s of CPU of every process,
+taken from the physics and the imports that run beside it. Worker processes inherit one
+thread each, so a pool never oversubscribes the cores."""
+
+
+def process_defaults() -> None:
+    """`PROCESS_DEFAULTS` into ``os.environ`` where unset: call before numpy or mujoco is
+    imported (each reads its variable once, on load)."""
+    for name, value in PROCESS_DEFAULTS.items():
+        os.environ.setdefault(name, value)
+
+
 def own_collector() -> None:
     """This process runs one command and ends (the console script): its imports may pause the
     cyclic garbage collector (`imports_uncollected`). A library caller's collector is left alone."""

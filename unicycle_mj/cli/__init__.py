@@ -35,13 +35,12 @@ def entry() -> NoReturn:
     threads (0.2-0.4 s) only delays the shell; the standard streams are flushed first. An
     exception `main` does not handle still ends the process the ordinary way (traceback).
 
-    MuJoCo's OpenGL rendering is switched off unless ``MUJOCO_GL`` says otherwise: no command
-    renders with MuJoCo (pictures come from the Rerun viewer), and ``import mujoco`` then skips
-    loading GLFW (~0.06-0.1 s of every start).
+    The environment's unset defaults come first (`unicycle_mj.lifetime.PROCESS_DEFAULTS`:
+    MuJoCo without OpenGL, one BLAS thread), before numpy and mujoco load.
     """
-    os.environ.setdefault("MUJOCO_GL", "disable")
-    from unicycle_mj.lifetime import own_collector
+    from unicycle_mj.lifetime import own_collector, process_defaults
 
+    process_defaults()
     own_collector()  # its imports pause the garbage collector (`imports_uncollected`)
     code = main()
     for stream in (sys.stdout, sys.stderr):
