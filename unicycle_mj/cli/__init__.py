@@ -36,13 +36,20 @@ def entry() -> NoReturn:
     exception `main` does not handle still ends the process the ordinary way (traceback).
 
     The environment's unset defaults come first (`unicycle_mj.lifetime.PROCESS_DEFAULTS`:
-    MuJoCo without OpenGL, one BLAS thread), before numpy and mujoco load.
+    MuJoCo without OpenGL, one BLAS thread), before numpy and mujoco load; then, for a
+    comparison that writes a recording, the recorder process that imports Rerun meanwhile
+    (`unicycle_mj.view.recorder`), ended at exit if the command did not take it.
     """
     from unicycle_mj.lifetime import own_collector, process_defaults
+    from unicycle_mj.view import recorder
 
     process_defaults()
     own_collector()  # its imports pause the garbage collector (`imports_uncollected`)
-    code = main()
+    recorder.start(argv_of(None))
+    try:
+        code = main()
+    finally:
+        recorder.stop()
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

@@ -236,6 +236,7 @@ def import_meanwhile(name: str, prepare: str | None = None) -> Callable[[], Modu
 def cmd_compare(a: argparse.Namespace) -> int:
     from unicycle_mj.comparison import concurrently, run_models, usable_cores
     from unicycle_mj.verdict import parse_tolerances
+    from unicycle_mj.view.recorder import take as take_recorder
 
     maneuvers = maneuvers_from_args(a)
     tolerances = [parse_tolerances(a.tolerances or (), m.models) for m in maneuvers]
@@ -251,18 +252,23 @@ def cmd_compare(a: argparse.Namespace) -> int:
     export = export_step(a, [m.scenario.name for m in maneuvers])
     live = live_stream(a, maneuvers) if a.live else None
     viewers = {} if live is not None else {"spawn": a.spawn, "connect_url": a.connect}
-    # Rerun (about a third of the command's CPU) is imported while the models fly; the
-    # comparisons fly at once on the other cores (on two: one after another) and the models of
-    # each at once: the compiled loops step without the GIL. A live stream shows one model
-    # after another.
+    # Rerun (about a third of the command's CPU) is imported while the models fly: by the
+    # recorder process where the command writes only a file (`unicycle_mj.view.recorder`),
+    # else in a thread here, and then the comparisons fly on the other cores (on two: one
+    # after another). The models of each comparison fly at once: the compiled loops step
+    # without the GIL. A live stream shows one model after another.
     logs = bool(a.out or a.serve or any(viewers.values()))
-    layout = import_meanwhile("unicycle_mj.view.layout", "prepare") if logs else None
+    to_file_only = bool(a.out) and not (a.serve or a.screenshot or any(viewers.values()) or live)
+    recorder = take_recorder() if to_file_only else None
+    layout = (import_meanwhile("unicycle_mj.view.layout",
+                               "prepare_to_record" if recorder else "prepare")
+              if logs else None)
     if live is None:
         runs = concurrently([
             functools.partial(run_models, m.scenario, m.controller, m.models, m.settings, tol,
                               threads=True)
             for m, tol in zip(maneuvers, tolerances, strict=True)],
-            workers=max(1, usable_cores() - 1) if logs else None)
+            workers=max(1, usable_cores() - 1) if logs and not recorder else None)
     else:
         runs = [run_models(m.scenario, m.controller, m.models, m.settings, tol,
                            watch=live.watch(i))
@@ -296,7 +302,10 @@ def cmd_compare(a: argparse.Namespace) -> int:
                 say(a, exported)
             raise err
     logged = None
-    if logs:
+    if recorder is not None:
+        assert layout is not None
+        layout().record_comparisons(runs, a.out, recorder)
+    elif logs:
         logged = log_comparisons(
             runs, a.out or None, serve=a.serve, host=a.host, port=a.port, **viewers
         )

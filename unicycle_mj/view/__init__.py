@@ -1,5 +1,6 @@
 """Rerun: sinks, the comparison layout (any number of models), charts, geometry, read-back,
-screenshots, one palette. Nothing below this layer imports it.
+screenshots, one palette; deferred calls and the recorder process of ``compare``. Nothing
+below this layer imports it.
 
 The names below are imported lazily, so ``import unicycle_mj.view`` loads neither Rerun nor
 MuJoCo until one is used.

@@ -12,10 +12,10 @@ from __future__ import annotations
 import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
-import rerun as rr
 
 from analytic.params import Parameters
 from analytic.trajectory import Trajectory
@@ -29,6 +29,12 @@ from unicycle_mj.sim.model import (
     shared_model,
 )
 from unicycle_mj.sim.state import rotation_from_quat, to_mujoco
+from unicycle_mj.view.calls import recording_now
+
+if TYPE_CHECKING:
+    import rerun as rr
+else:  # Rerun's own objects, or deferred calls for the recorder process (`calls`)
+    from unicycle_mj.view.calls import rr
 
 TIMELINE = "time"
 """The timeline of every time series [s]."""
@@ -206,7 +212,7 @@ def drawing(params: Parameters, settings: MujocoSettings | None) -> Drawing:
     settings = settings or DEFAULT_SETTINGS
     if shared_model(params, settings) is None:
         return _drawing(load_model(params, settings=settings))
-    return _packaged_drawing(params, settings)
+    return _packaged_drawing(params, settings, recording_now())
 
 
 def _drawing(model: mujoco.MjModel) -> Drawing:
@@ -215,7 +221,8 @@ def _drawing(model: mujoco.MjModel) -> Drawing:
 
 
 @functools.lru_cache(maxsize=8)
-def _packaged_drawing(params: Parameters, settings: MujocoSettings) -> Drawing:
+def _packaged_drawing(params: Parameters, settings: MujocoSettings, recorded: bool) -> Drawing:
+    # ``recorded``: its shapes are Rerun's objects or deferred calls (`calls.recorded`)
     return _drawing(compiled_model(params, settings))
 
 

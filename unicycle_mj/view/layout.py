@@ -26,16 +26,16 @@ mj_kinematics on the MuJoCo model -> body poses.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
-import rerun as rr
-import rerun.blueprint as rrb
 
 from unicycle_mj.comparison import Comparison, run_prefixes
 from unicycle_mj.deviation import SIGNALS, UNITS
 from unicycle_mj.sim.model import WHEEL
+from unicycle_mj.view.calls import Script, recorded
 from unicycle_mj.view.geometry import (
     TIMELINE,
     drawing,
@@ -53,7 +53,15 @@ from unicycle_mj.view.scale import (
     peak_of,
     symmetric_range,
 )
-from unicycle_mj.view.sinks import Logged, RerunError, send
+from unicycle_mj.view.sinks import Logged, RerunError, send, warm_rerun
+
+if TYPE_CHECKING:
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    from unicycle_mj.view.recorder import Recorder
+else:  # Rerun's own objects, or deferred calls for the recorder process (`calls`)
+    from unicycle_mj.view.calls import rr, rrb
 
 SERIES = {
     "lateral_error": "lateral error ε",
@@ -78,21 +86,18 @@ def model_offset(comparison: Comparison, name: str) -> tuple[float, float, float
 
 def prepare() -> None:
     """Read now what a process's first recording reads once (`unicycle-mj compare` calls this
-    in the thread that imports the module, while its models fly): numpy.ma, which Rerun's
-    axis ranges convert through (~18 ms), the provenance block's installed versions and file
-    digests (`unicycle_mj.provenance.current`, ~30 ms), and Rerun's start of its first
-    recording (its encoders, ~12 ms: one row logged to a recording in memory, dropped)."""
-    import numpy.ma  # noqa: F401
+    in the thread that imports the module, while its models fly): the provenance block
+    (`prepare_to_record`) and Rerun's first use (`unicycle_mj.view.sinks.warm_rerun`)."""
+    prepare_to_record()
+    warm_rerun()
 
+
+def prepare_to_record() -> None:
+    """Read now the provenance block's installed versions and file digests
+    (`unicycle_mj.provenance.current`, ~30 ms), which a recording's properties carry."""
     from unicycle_mj.provenance import current
 
     current()
-    warm = rr.RecordingStream("unicycle-mj-warm-up")
-    memory = warm.memory_recording()
-    warm.log("warm-up", rr.Scalars(0.0))
-    warm.flush()
-    memory.drain_as_bytes()
-    warm.disconnect()
 
 
 def log_comparisons(
@@ -112,6 +117,36 @@ def log_comparisons(
     Raises:
         RerunError: no comparisons, or a sink that failed (see `send`).
     """
+    write, layout = _layout(comparisons)
+    return send(write, layout(), path, **sinks)
+
+
+def record_comparisons(comparisons: Sequence[Comparison], path: str | Path,
+                       recorder: Recorder) -> None:
+    """The recording `log_comparisons` writes to the .rrd ``path``, written by ``recorder``'s
+    process: the layout runs here with deferred calls (`unicycle_mj.view.calls`), Rerun
+    makes them there (`unicycle_mj.view.recorder`); here if that process is gone.
+
+    Raises:
+        RerunError: as `log_comparisons`.
+    """
+    from unicycle_mj.provenance import current
+    from unicycle_mj.view.recorder import Job, RecorderGone
+
+    write, layout = _layout(comparisons)
+    with recorded():
+        script = Script()
+        write(cast("rr.RecordingStream", script))  # it stands in for one
+        job = Job(script, layout(), str(path), current())
+    try:
+        recorder.record(job)
+    except RecorderGone:
+        log_comparisons(comparisons, path)
+
+
+def _layout(comparisons: Sequence[Comparison]) -> tuple[Callable[[rr.RecordingStream], None],
+                                                        Callable[[], rrb.Blueprint]]:
+    """The writer of ``comparisons``' entities and the maker of their blueprint."""
     if not comparisons:
         raise RerunError("no runs to log")
     prefixes = run_prefixes(comparisons)
@@ -120,7 +155,7 @@ def log_comparisons(
         for prefix, c in zip(prefixes, comparisons, strict=True):
             log_comparison(rec, c, prefix)
 
-    return send(write, blueprint(prefixes, comparisons), path, **sinks)
+    return write, lambda: blueprint(prefixes, comparisons)
 
 
 def log_comparison(

@@ -18,16 +18,21 @@ The deviations of N, F_lon, F_lat from the reference are the layout's
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-import rerun as rr
-import rerun.blueprint as rrb
 
 from unicycle_mj.comparison import Comparison
 from unicycle_mj.deviation import REACTION_SETTLE
 from unicycle_mj.view.geometry import log_series, time_columns
 from unicycle_mj.view.palette import model_color
 from unicycle_mj.view.scale import display_unit, peak_of
+
+if TYPE_CHECKING:
+    import rerun as rr
+    import rerun.blueprint as rrb
+else:  # Rerun's own objects, or deferred calls for the recorder process (`calls`)
+    from unicycle_mj.view.calls import rr, rrb
 
 REACTION_SERIES = {
     "normal_force": "normal force N",

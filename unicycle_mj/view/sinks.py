@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from time import monotonic, sleep
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from analytic.errors import UnicycleError
 from unicycle_mj.files import check_output, commit, temp_path_beside
@@ -87,6 +87,7 @@ def send(
     serve: bool = False,
     host: str = "127.0.0.1",
     port: int = VIEWER_PORT,
+    provenance: dict[str, Any] | None = None,
 ) -> Logged:
     """Log with ``write`` and ``blueprint`` to an .rrd file and/or viewers.
 
@@ -96,7 +97,8 @@ def send(
     accept connections first), ``spawn`` (start a viewer on the written file, or on port
     9876 when there is none; checked to stay up), ``serve`` (a gRPC server on ``host``:``port``,
     127.0.0.1 by default; keep the returned recording alive while viewers read).
-    With no sink, ``recording`` must be given and keeps its own sinks.
+    With no sink, ``recording`` must be given and keeps its own sinks. ``provenance``: the
+    block the recording's properties carry (`send_provenance`; default: this command's).
 
     Raises:
         RerunError: an unwritable file, a dead ``connect_url``, a viewer that cannot start, a
@@ -125,7 +127,8 @@ def send(
         temp = temp_path_beside(path)
         try:
             try:
-                _send_to(last, [rr.FileSink(str(temp))], write, blueprint, file=temp)
+                _send_to(last, [rr.FileSink(str(temp))], write, blueprint, file=temp,
+                         provenance=provenance)
             except RerunError as exc:
                 raise RerunError(f"the recording for {str(path)!r} was not written whole ({exc}; "
                                  "is the disk full?); what was there is kept") from None
@@ -136,7 +139,7 @@ def send(
     if connect_url is not None:
         _require_listening(connect_url, written)
         last = rr.RecordingStream(APPLICATION_ID)
-        _send_to(last, [rr.GrpcSink(connect_url)], write, blueprint)
+        _send_to(last, [rr.GrpcSink(connect_url)], write, blueprint, provenance=provenance)
     if spawn:
         if path is not None:
             start_viewer([str(path)], written)
@@ -144,7 +147,7 @@ def send(
             start_viewer(["--port", str(VIEWER_PORT)], written)
             last = rr.RecordingStream(APPLICATION_ID)
             sink = rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy")
-            _send_to(last, [sink], write, blueprint)
+            _send_to(last, [sink], write, blueprint, provenance=provenance)
     serve_uri = None
     if serve:
         last = rr.RecordingStream(APPLICATION_ID)
@@ -156,7 +159,7 @@ def send(
                 f"cannot serve on {host}:{port}: {' '.join(str(exc).split())}{written}"
             ) from None
         serve_uri = server.uri
-        _send_to(last, [server], write, blueprint, close=False)
+        _send_to(last, [server], write, blueprint, close=False, provenance=provenance)
     return Logged(last, serve_uri)
 
 
@@ -196,21 +199,38 @@ def check_writable(path: str | Path) -> None:
         raise RerunError(str(exc)) from None
 
 
+def warm_rerun() -> None:
+    """Read now what a process's first recording reads once: numpy.ma, which Rerun's axis
+    ranges convert through (~18 ms), and Rerun's start of its first recording (its encoders,
+    ~12 ms: one row logged to a recording in memory, dropped)."""
+    import numpy.ma  # noqa: F401
+    import rerun as rr
+
+    warm = rr.RecordingStream("unicycle-mj-warm-up")
+    memory = warm.memory_recording()
+    warm.log("warm-up", rr.Scalars(0.0))
+    warm.flush()
+    memory.drain_as_bytes()
+    warm.disconnect()
+
+
 PROVENANCE_PROPERTY = "provenance"
 """The recording property that carries the provenance block (`unicycle_mj.provenance`)."""
 
 
-def send_provenance(rec: rr.RecordingStream) -> None:
-    """The running command's provenance (`unicycle_mj.provenance.current`, the block its JSON
-    carries) as the recording's properties: the recording name (the command line) and the
-    property `PROVENANCE_PROPERTY` with the whole block as JSON text, the command, the package
-    versions and the maneuvers' names, which the viewer shows in the recording's properties."""
+def send_provenance(rec: rr.RecordingStream, block: dict[str, Any] | None = None) -> None:
+    """The running command's provenance (``block``; default `unicycle_mj.provenance.current`,
+    the block its JSON carries) as the recording's properties: the recording name (the command
+    line) and the property `PROVENANCE_PROPERTY` with the whole block as JSON text, the
+    command, the package versions and the maneuvers' names, which the viewer shows in the
+    recording's properties."""
     import rerun as rr
 
     from unicycle_mj.provenance import current
     from unicycle_mj.report import dumps
 
-    block = current()
+    if block is None:
+        block = current()
     rec.send_recording_name(" ".join(block["command"]))
     rec.send_property(PROVENANCE_PROPERTY, rr.AnyValues(
         command=block["command"],
@@ -227,13 +247,14 @@ def _send_to(
     blueprint: rrb.Blueprint,
     close: bool = True,
     file: Path | None = None,
+    provenance: dict[str, Any] | None = None,
 ) -> None:
     """Send everything to ``sinks``; ``close`` finishes them (an .rrd gets its footer). A file
     sink writing ``file`` is closed by `close_file_recording` (bounded: its writer may stall)."""
     closing = False
     try:
         rec.set_sinks(*sinks, default_blueprint=blueprint)
-        send_provenance(rec)
+        send_provenance(rec, provenance)
         write(rec)
         if file is not None:
             closing = True
