@@ -5,6 +5,8 @@ process the command owns) and the environment it starts with (`process_defaults`
 import subprocess
 import sys
 
+import pytest
+
 PROBE = """
 import gc, json, sys
 from unicycle_mj import lifetime
@@ -47,7 +49,8 @@ def test_the_command_line_entry_owns_its_collector():
     assert lifetime._OWN_COLLECTOR == [False]
 
 
-def test_the_console_script_sets_its_environment_defaults_before_numpy_loads():
+@pytest.mark.parametrize("user_gl, gl", [(None, "disable"), ("egl", "egl")])
+def test_the_console_script_sets_its_environment_defaults_before_numpy_loads(user_gl, gl):
     """`unicycle_mj.lifetime.PROCESS_DEFAULTS` where the user set nothing, the user's value
     where they did, in place before the command imports numpy (which reads them on load)."""
     import os
@@ -55,7 +58,8 @@ def test_the_console_script_sets_its_environment_defaults_before_numpy_loads():
     code = ("import os, sys; import unicycle_mj.cli as cli; "
             "cli.main = lambda: print(os.environ['OPENBLAS_NUM_THREADS'], "
             "os.environ['MUJOCO_GL'], 'numpy' in sys.modules) or 3; cli.entry()")
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
-    env["MUJOCO_GL"] = "egl"
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "MUJOCO_GL")}
+    if user_gl is not None:
+        env["MUJOCO_GL"] = user_gl
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
-    assert (r.returncode, r.stdout.split()) == (3, ["1", "egl", "False"])
+    assert (r.returncode, r.stdout.split()) == (3, ["1", gl, "False"])

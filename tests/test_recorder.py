@@ -19,7 +19,7 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from helpers import children, in_process
+from helpers import children, free_port, in_process
 from unicycle_mj.provenance import current
 from unicycle_mj.view import calls, sinks
 from unicycle_mj.view.layout import _layout, log_comparisons
@@ -147,12 +147,20 @@ recorder.start(argv)  # as the console script does for these arguments
 if mode == "kill":
     os.kill(recorder._STARTED[0].pid, 9)
     os.waitpid(recorder._STARTED[0].pid, 0)
-real = cli.main
+pid = recorder._STARTED[0].pid if recorder._STARTED else None
+real, real_exit = cli.main, os._exit
+def state():  # the recorder as the command left it: gone (reaped) or still there
+    return "none" if pid is None else "there" if os.path.exists(f"/proc/{pid}") else "gone"
 def main():
     code = real(argv)
-    print("RERUN_IMPORTED", "rerun" in sys.modules, file=sys.stderr)
+    print("RERUN_IMPORTED", "rerun" in sys.modules, "AFTER_MAIN", state(), file=sys.stderr)
     return code
-cli.main = main
+def exit_(code):
+    print("AT_EXIT", state(), file=sys.stderr)
+    real_exit(code)
+import atexit  # an exit through SystemExit (a usage error) runs it; os._exit runs exit_
+atexit.register(lambda: print("AT_EXIT", state(), file=sys.stderr))
+cli.main, os._exit = main, exit_
 cli.entry()
 """
 
@@ -172,7 +180,7 @@ def test_the_console_script_writes_the_file_through_its_recorder(tmp_path, mode)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "recording written to a.rrd"
     imported = "True" if mode == "kill" else "False"
-    assert f"RERUN_IMPORTED {imported}" in r.stderr
+    assert f"RERUN_IMPORTED {imported} AFTER_MAIN gone" in r.stderr  # reaped once it answered
     assert in_process(*SHORT, "--out", "b.rrd", "--json", "b.json", cwd=tmp_path).returncode == 0
     assert same_data(tmp_path / "a.rrd", tmp_path / "b.rrd") == []
     assert json.loads((tmp_path / "a.json").read_text()) == json.loads(
@@ -180,9 +188,49 @@ def test_the_console_script_writes_the_file_through_its_recorder(tmp_path, mode)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "a.rrd", "b.json", "b.rrd"]
 
 
+@pytest.mark.parametrize("serves", [True, False])
+def test_a_recorder_the_command_does_not_use_is_ended(tmp_path, serves):
+    """Started for a command line that turns out not to write only a file (an abbreviation
+    `wanted` does not read: it serves) or not to run (a usage error): `compare` stops it as
+    soon as it knows, the console script at its exit in any case."""
+    argv = ["compare", "--preset", "paper-fast", "--duration", "0.2" if serves else "no"]
+    if serves:
+        argv += ["--out", "x.rrd", "--ser", "--port", str(free_port())]
+    proc = subprocess.Popen([sys.executable, "-c", PARENT, "recorder", *argv], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if serves:  # it serves until stopped: stopped once it says so
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if line.startswith("serving"):
+                break
+        proc.send_signal(signal.SIGINT)
+    err = proc.communicate(timeout=60)[1]
+    assert err.count("AT_EXIT gone") == 1, err
+    if serves:
+        assert "RERUN_IMPORTED True AFTER_MAIN gone" in err, err
+    else:
+        assert proc.returncode == 2 and "--duration" in err
+
+
+def test_a_recording_to_stdout_goes_to_the_commands_stdout(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "unicycle_mj", *SHORT, "--out", "/dev/stdout"],
+                       cwd=tmp_path, capture_output=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count(sinks.RRD_FOOTER) >= 1 and len(r.stdout) > 100_000
+    assert r.stdout.rstrip().endswith(b"recording written to /dev/stdout")
+    assert list(tmp_path.iterdir()) == []
+
+
 ERROR = """
 import os, signal, sys, time
 from unicycle_mj.view import calls, recorder
+if sys.argv[1] == "odd-error":  # an exception that pickles but does not load again
+    class TwoArgs(Exception):
+        def __init__(self, a, b):
+            super().__init__(f"{a} and {b}")
+    def failing(script, rec):
+        raise TwoArgs("this", "that")
+    calls.replay = failing
 if sys.argv[1] == "stopped-mid-job":  # the child's replay hangs once its file is open
     def hanging(script, rec, replay=calls.replay):
         replay(script, rec)
@@ -219,6 +267,7 @@ recorder.stop()
 @pytest.mark.parametrize("case, path, expected", [
     ("good", "{tmp}/x.rrd", "written"),
     ("unused", "{tmp}/x.rrd", "stopped"),
+    ("odd-error", "{tmp}/x.rrd", "RerunError TwoArgs: this and that"),
     ("stopped-mid-job", "{tmp}/x.rrd", "interrupted []"),  # its temp file removed
     ("good", "{tmp}/no/such/folder/x.rrd", "RerunError"),
     ("bad-call", "{tmp}/x.rrd", "AttributeError module 'rerun' has no attribute"),

@@ -235,7 +235,9 @@ def import_meanwhile(name: str, prepare: str | None = None) -> Callable[[], Modu
 
 def cmd_compare(a: argparse.Namespace) -> int:
     from unicycle_mj.comparison import concurrently, run_models, usable_cores
+    from unicycle_mj.files import is_stdout
     from unicycle_mj.verdict import parse_tolerances
+    from unicycle_mj.view.recorder import stop as stop_recorders
     from unicycle_mj.view.recorder import take as take_recorder
 
     maneuvers = maneuvers_from_args(a)
@@ -258,8 +260,11 @@ def cmd_compare(a: argparse.Namespace) -> int:
     # after another). The models of each comparison fly at once: the compiled loops step
     # without the GIL. A live stream shows one model after another.
     logs = bool(a.out or a.serve or any(viewers.values()))
-    to_file_only = bool(a.out) and not (a.serve or a.screenshot or any(viewers.values()) or live)
+    to_file_only = (bool(a.out) and not is_stdout(a.out)  # stdout: the command's own
+                    and not (a.serve or a.screenshot or any(viewers.values()) or live))
     recorder = take_recorder() if to_file_only else None
+    if recorder is None:
+        stop_recorders()  # one started for this command line and not needed (`--ser`)
     layout = (import_meanwhile("unicycle_mj.view.layout",
                                "prepare_to_record" if recorder else "prepare")
               if logs else None)

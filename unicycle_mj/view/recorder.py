@@ -12,12 +12,14 @@ file as every recording is written (`unicycle_mj.view.sinks.send`: a temp file r
 and answers None or the exception it raised, which the command raises in turn.
 
 A child is started only for a command line that looks like a comparison writing a file
-(`wanted`); the parser decides what runs, and a command that does not take the child
-(`take`) ends it at exit (`stop`): a wrong guess costs the child's CPU, never a result. The
-child dies with its parent (`unicycle_mj.lifetime.die_with_parent`), ignores Ctrl-C (the
-command handles it and stops the child) and unwinds on SIGTERM, so no temp file stays behind.
-Linux only (a fork before any thread or library starts); elsewhere every recording is written
-in the command's process.
+(`wanted`); the parser decides what runs: ``compare`` stops a child it does not take (a
+viewer, a screenshot, standard output as the file, an abbreviated flag) as soon as it knows,
+the console script at its exit in any case (`stop`), so a wrong guess costs the child's CPU,
+never a result. A child given no job is killed at once (it has nothing to clean up); one
+given a job gets SIGTERM and unwinds, so its temp file goes. The child dies with its parent
+(`unicycle_mj.lifetime.die_with_parent`) and ignores Ctrl-C, which the command handles. Linux
+only (a fork before any thread or library starts); elsewhere every recording is written in
+the command's process.
 """
 
 from __future__ import annotations
@@ -61,8 +63,10 @@ class Recorder:
     """The parent's end of one child: `record` one `Job`, or `stop` it unused."""
 
     def __init__(self, pid: int, jobs: int, answers: int) -> None:
-        self.pid, self._jobs, self._answers = pid, jobs, answers
+        self.pid = pid
+        self._fds = {"jobs": jobs, "answers": answers}  # each closed once, then dropped
         self._ended = False
+        self._given = False  # a job was handed over: the child may be writing its temp file
         self.taken = False
 
     def record(self, job: Job) -> None:
@@ -70,17 +74,19 @@ class Recorder:
 
         Raises:
             unicycle_mj.view.sinks.RerunError: as `unicycle_mj.view.sinks.send` raises it,
-                from the child.
-            RecorderGone: the child ended without answering; nothing was renamed into place.
+                from the child (any other error there arrives as a RerunError naming it).
+            RecorderGone: the child ended without a readable answer; nothing was renamed into
+                place by it.
         """
         import pickle
 
+        self._given = True
         try:
-            with os.fdopen(self._jobs, "wb", closefd=True) as out:
+            with os.fdopen(self._fds.pop("jobs"), "wb") as out:
                 pickle.dump(job, out, protocol=pickle.HIGHEST_PROTOCOL)
-            with os.fdopen(self._answers, "rb", closefd=True) as answers:
+            with os.fdopen(self._fds.pop("answers"), "rb") as answers:
                 answer = pickle.load(answers)
-        except (OSError, EOFError, pickle.UnpicklingError) as exc:
+        except Exception as exc:  # noqa: BLE001 - a broken pipe, an answer cut short
             self.stop()
             raise RecorderGone(f"the recorder process ended without an answer ({exc})") from None
         except BaseException:
@@ -91,32 +97,29 @@ class Recorder:
             raise answer
 
     def stop(self) -> None:
-        """End the child unless it has ended: SIGTERM, `STOP_GRACE_S` to unwind, then SIGKILL."""
+        """End the child unless it has ended: one given a job gets SIGTERM and `STOP_GRACE_S`
+        to unwind (its temp file removed), then SIGKILL; one without a job has nothing to
+        clean up and gets SIGKILL at once."""
         if self._ended:
             return
-        for fd in (self._jobs, self._answers):
+        for name in list(self._fds):
             try:
-                os.close(fd)
+                os.close(self._fds.pop(name))
             except OSError:
                 pass
-        try:
-            os.kill(self.pid, signal.SIGTERM)
-        except ProcessLookupError:
-            pass
-        deadline = time.monotonic() + STOP_GRACE_S
-        while time.monotonic() < deadline:
-            try:
-                ended = os.waitpid(self.pid, os.WNOHANG)[0] != 0
-            except ChildProcessError:  # reaped already
-                ended = True
-            if ended:
-                self._ended = True
-                return
-            time.sleep(0.002)
-        try:
-            os.kill(self.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+        if self._given:
+            _signal(self.pid, signal.SIGTERM)
+            deadline = time.monotonic() + STOP_GRACE_S
+            while time.monotonic() < deadline:
+                try:
+                    ended = os.waitpid(self.pid, os.WNOHANG)[0] != 0
+                except ChildProcessError:  # reaped already
+                    ended = True
+                if ended:
+                    self._ended = True
+                    return
+                time.sleep(0.002)
+        _signal(self.pid, signal.SIGKILL)
         self._reap()
 
     def _reap(self) -> None:
@@ -125,6 +128,13 @@ class Recorder:
         except ChildProcessError:
             pass
         self._ended = True
+
+
+def _signal(pid: int, sig: int) -> None:
+    try:
+        os.kill(pid, sig)
+    except ProcessLookupError:
+        pass
 
 
 _STARTED: list[Recorder] = []
@@ -186,21 +196,34 @@ def _child(parent: int, jobs: int, answers: int) -> None:
     """The child's whole life: import Rerun, wait for one job, write it, answer, exit."""
     code = 0
     try:
+        # the command handles Ctrl-C and stops the child: one line, from the command alone
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         quiet = os.open(os.devnull, os.O_RDWR)  # the command alone reads and prints
         os.dup2(quiet, 0)
         os.dup2(quiet, 1)
         os.close(quiet)
-        from unicycle_mj.lifetime import die_with_parent, imports_uncollected, stop_signals_raise
+        from unicycle_mj.lifetime import (
+            STOP_SIGNALS,
+            die_with_parent,
+            imports_uncollected,
+            stop_signals_raise,
+        )
 
         die_with_parent(parent)
         with stop_signals_raise():
             import pickle
 
             with imports_uncollected():
+                import numpy as np
+
                 from unicycle_mj.view import calls, sinks
 
-                sinks.warm_rerun()
+                # a stop in the warm-up's recording would have Rerun warn of the data dropped
+                signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+                try:
+                    sinks.warm_rerun()
+                finally:
+                    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
             with os.fdopen(jobs, "rb") as incoming:
                 try:
                     job = pickle.load(incoming)
@@ -209,16 +232,27 @@ def _child(parent: int, jobs: int, answers: int) -> None:
             answer: BaseException | None = None
             try:
                 blueprint = calls.evaluate(job.blueprint)
-                sinks.send(lambda rec: calls.replay(job.script, rec), blueprint, Path(job.path),
-                           provenance=job.provenance)
+                with np.errstate(all="ignore"):  # as the command's own logging (quiet_numpy)
+                    sinks.send(lambda rec: calls.replay(job.script, rec), blueprint,
+                               Path(job.path), provenance=job.provenance)
             except Exception as exc:  # noqa: BLE001 - the command raises it
                 answer = exc
             with os.fdopen(answers, "wb") as out:
-                try:
-                    pickle.dump(answer, out)
-                except (pickle.PicklingError, TypeError, AttributeError):
-                    pickle.dump(sinks.RerunError(f"{type(answer).__name__}: {answer}"), out)
+                out.write(_answer_bytes(answer, sinks.RerunError))
     except BaseException:  # noqa: BLE001 - stopped, or the parent is gone: nothing to say
         code = 1
     finally:
         os._exit(code)
+
+
+def _answer_bytes(answer: BaseException | None, error: type[Exception]) -> bytes:
+    """``answer`` pickled, checked to load again (an exception whose constructor takes other
+    arguments than its message does not); else a RerunError naming it."""
+    import pickle
+
+    try:
+        data = pickle.dumps(answer)
+        pickle.loads(data)
+        return data
+    except Exception:  # noqa: BLE001 - any failure to round-trip: its name and message instead
+        return pickle.dumps(error(f"{type(answer).__name__}: {answer}"))
