@@ -158,12 +158,16 @@ def test_the_sweep_command_on_threads(tmp_path, capsys):
 
 def test_concurrently_runs_the_calls_at_once_and_keeps_their_order():
     """`concurrently`: each call in its own thread (a barrier of three is met), the results in
-    the calls' order, and of two failures the first in order raises, once every call ended."""
+    the calls' order; of two failures the first in order raises, once the calls before it
+    ended and without waiting for those after it."""
     meet = threading.Barrier(3, timeout=30)
     ended: list[int] = []
+    first, last = threading.Event(), threading.Event()
 
-    def call(i: int, fail: bool = False) -> int:
+    def call(i: int, fail: bool = False, wait: threading.Event | None = None) -> int:
         meet.wait()
+        if wait is not None:
+            wait.wait(timeout=30)
         ended.append(i)
         if fail:
             raise ValueError(f"call {i}")
@@ -171,10 +175,13 @@ def test_concurrently_runs_the_calls_at_once_and_keeps_their_order():
 
     assert concurrently([lambda i=i: call(i) for i in range(3)]) == [0, 10, 20]
     ended.clear()
-    calls = [lambda: call(0), lambda: call(1, fail=True), lambda: call(2, fail=True)]
+    calls = [lambda: call(0, wait=first), lambda: call(1, fail=True),
+             lambda: call(2, fail=True, wait=last)]
+    threading.Timer(0.3, first.set).start()
     with pytest.raises(ValueError, match="call 1"):
         concurrently(calls)
-    assert sorted(ended) == [0, 1, 2]
+    assert sorted(ended) == [0, 1]  # call 0 ended before the raise; call 2 still waits
+    last.set()
     assert concurrently([lambda: call_alone()]) == ["alone"]
     assert concurrently([call_alone, call_alone], workers=1) == ["alone", "alone"]
 
@@ -197,3 +204,16 @@ def test_compare_flies_its_comparisons_at_once_as_one_after_another(tmp_path):
     assert [r["deviation"] for r in report["runs"]] == [r["deviation"] for r in alone]
     assert [r["models"] for r in report["runs"]] == json.loads(json.dumps(
         [r["models"] for r in alone]))
+
+
+def test_a_comparison_whose_first_run_fails_ends_the_command_at_once(tmp_path):
+    """A disc of 1e-30 kg: MuJoCo refuses the model in the first comparison while the second
+    (the analytic model on such a disc) would fly for minutes; the command says why in one
+    line, exit 2, without waiting for it (the 60 s timeout guards a hang, it times nothing)."""
+    from helpers import cli
+
+    r = cli("compare", "--disc-mass", "1e-30", "--duration", "0.5", "--out", "x.rrd",
+            cwd=tmp_path, timeout=60)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip().splitlines() == [r.stderr.strip()] and "mjMINVAL" in r.stderr
+    assert list(tmp_path.iterdir()) == []

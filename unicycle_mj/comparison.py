@@ -186,12 +186,14 @@ def concurrently(calls: Sequence[Callable[[], R]], name: str = "unicycle-run",
     """Each of ``calls``' results, in order, the calls run at once, one thread each (threads
     named ``name``), at most ``workers`` at a time (default: all): for runs whose loops step
     without the GIL (the compiled loops), which then share the cores. The first call (in order)
-    that raised raises here, after all have ended.
+    that raised raises here as soon as the calls before it have ended, as when they run one
+    after another: a failing first comparison does not wait for the others (an extreme input
+    may make them run for minutes).
 
-    Ctrl-C or a stop signal (`unicycle_mj.lifetime.Stopped`) raises at once instead: the
-    calls not started are dropped and those under way, which cannot be interrupted, end in
-    their threads (the command's exit ends them; an interpreter's exit waits for them), so a
-    stopped command does not wait out a long run's remaining seconds."""
+    That error, Ctrl-C or a stop signal (`unicycle_mj.lifetime.Stopped`) drops the calls not
+    started; those under way, which cannot be interrupted, end in their threads (the command's
+    exit ends them; an interpreter's exit waits for them), so a failed or stopped command does
+    not wait out a long run's remaining seconds."""
     n = min(len(calls), workers or len(calls))
     if n < 2:
         return [call() for call in calls]
@@ -199,9 +201,6 @@ def concurrently(calls: Sequence[Callable[[], R]], name: str = "unicycle-run",
     try:
         futures = [ex.submit(call) for call in calls]
         results = [f.result() for f in futures]
-    except Exception:
-        ex.shutdown()
-        raise
     except BaseException:
         ex.shutdown(wait=False, cancel_futures=True)
         raise
