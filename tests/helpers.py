@@ -167,6 +167,30 @@ def check_recording(rrd: Path) -> None:
         assert len(data[f"/paper-slow/{m}/tilt"]["Scalars:scalars"]) == sc.n_steps + 1
 
 
+def recording_differences(a: Path, b: Path, skip: frozenset[str] = frozenset()) -> list[str]:
+    """Where two .rrd files' data differ, value by value (`read_rrd`; NaN equals NaN): the
+    entities only one holds and each "ENTITY COLUMN" that differs; none: the same data.
+    ``skip``: entities or columns not compared (what differs run to run, such as
+    ``RecordingInfo:start_time``)."""
+    import numpy as np
+
+    from unicycle_mj.view.readback import read_rrd
+
+    x, y = read_rrd(a), read_rrd(b)
+    out = sorted(set(x) ^ set(y))
+    for entity in sorted((set(x) & set(y)) - skip):
+        if x[entity].keys() != y[entity].keys():
+            out.append(entity)
+            continue
+        for col, u in x[entity].items():
+            v = y[entity][col]
+            equal = (u.shape == v.shape and np.array_equal(u, v, equal_nan=True)
+                     if isinstance(u, np.ndarray) else u == v)
+            if not equal and col not in skip:
+                out.append(f"{entity} {col}")
+    return out
+
+
 @contextmanager
 def deadline(seconds: float) -> Iterator[None]:
     """Fail (instead of hanging) if the block takes longer than ``seconds``."""

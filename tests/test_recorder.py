@@ -19,7 +19,7 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from helpers import children, free_port, in_process
+from helpers import children, free_port, in_process, recording_differences
 from unicycle_mj.provenance import current
 from unicycle_mj.view import calls, sinks
 from unicycle_mj.view.layout import _layout, log_comparisons
@@ -27,24 +27,7 @@ from unicycle_mj.view.readback import read_rrd
 from unicycle_mj.view.recorder import wanted
 
 SHORT = ["compare", "--preset", "paper-fast", "--duration", "1"]
-UNTIMED = {"RecordingInfo:start_time"}  # when the recording began: differs run to run
-
-
-def same_data(a: Path, b: Path) -> list[str]:
-    """The entities and columns where two recordings' data differ (none: equal)."""
-    x, y = read_rrd(a), read_rrd(b)
-    out = sorted(set(x) ^ set(y))
-    for entity in set(x) & set(y):
-        if x[entity].keys() != y[entity].keys():
-            out.append(entity)
-            continue
-        for col, u in x[entity].items():
-            v = y[entity][col]
-            equal = (u.shape == v.shape and np.array_equal(u, v, equal_nan=True)
-                     if isinstance(u, np.ndarray) else u == v)
-            if not equal and col not in UNTIMED:
-                out.append(f"{entity} {col}")
-    return out
+UNTIMED = frozenset({"RecordingInfo:start_time"})  # when the recording began: run to run
 
 
 def views(path: Path) -> list[str]:
@@ -80,7 +63,7 @@ def both_ways(tmp_path_factory, preset_runs):
     sinks.send(lambda rec: calls.replay(script, rec), calls.evaluate(blueprint),
                folder / "replayed.rrd", provenance=current())
     log_comparisons(runs, folder / "live-after.rrd")  # no deferred object kept for it
-    assert same_data(folder / "live.rrd", folder / "live-after.rrd") == []
+    assert recording_differences(folder / "live.rrd", folder / "live-after.rrd", UNTIMED) == []
     return folder / "live.rrd", folder / "replayed.rrd", script
 
 
@@ -88,7 +71,7 @@ def test_a_replayed_layout_is_the_recording_logged_in_process(both_ways):
     live, replayed, script = both_ways
     assert len(script.calls) > 100 and {name for name, *_ in script.calls} == {
         "log", "send_columns"}
-    assert same_data(live, replayed) == []
+    assert recording_differences(live, replayed, UNTIMED) == []
     assert views(live) == views(replayed) and len(views(live)) > 50
 
 
@@ -182,7 +165,7 @@ def test_the_console_script_writes_the_file_through_its_recorder(tmp_path, mode)
     imported = "True" if mode == "kill" else "False"
     assert f"RERUN_IMPORTED {imported} AFTER_MAIN gone" in r.stderr  # reaped once it answered
     assert in_process(*SHORT, "--out", "b.rrd", "--json", "b.json", cwd=tmp_path).returncode == 0
-    assert same_data(tmp_path / "a.rrd", tmp_path / "b.rrd") == []
+    assert recording_differences(tmp_path / "a.rrd", tmp_path / "b.rrd", UNTIMED) == []
     assert json.loads((tmp_path / "a.json").read_text()) == json.loads(
         (tmp_path / "b.json").read_text())
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "a.rrd", "b.json", "b.rrd"]

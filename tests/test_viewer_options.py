@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import refused
+from helpers import recording_differences, refused
 
 
 @pytest.mark.parametrize(
@@ -51,7 +51,6 @@ def test_live_streams_chunks_while_a_model_flies_and_ends_as_the_rrd(tmp_path):
     from contextlib import contextmanager
     from dataclasses import replace
 
-    import numpy as np
     import rerun as rr
 
     from analytic.presets import preset
@@ -82,15 +81,8 @@ def test_live_streams_chunks_while_a_model_flies_and_ends_as_the_rrd(tmp_path):
     # 50, 50 while it flew, the last 21 as its run ended; nothing more at the finish
     assert during == ["mujoco"] * 3
     log_comparisons([run], tmp_path / "file.rrd")  # the .rrd, as without a live stream
-    viewer, file = read_rrd(tmp_path / "viewer.rrd"), read_rrd(tmp_path / "file.rrd")
-    assert set(viewer) == set(file)
-    for entity, columns in file.items():
-        if entity == "/__properties":
-            continue  # the recordings' start times
-        assert viewer[entity].keys() == columns.keys(), entity
-        for name, values in columns.items():
-            if isinstance(values, np.ndarray):
-                np.testing.assert_array_equal(viewer[entity][name], values, err_msg=entity)
-            else:
-                assert viewer[entity][name] == values, (entity, name)
+    # the recordings' start times aside (/__properties), the same data
+    assert recording_differences(tmp_path / "viewer.rrd", tmp_path / "file.rrd",
+                                 frozenset({"/__properties"})) == []
+    file = read_rrd(tmp_path / "file.rrd")
     assert len(file[f"/{sc.name}/mujoco-ideal/force"]["Scalars:scalars"]) == 121
